@@ -1,0 +1,1 @@
+"""waterdrop: the kiosk app (CLI, scenes, paced main loop, sinks, reports)."""

@@ -1,0 +1,15 @@
+"""`waterdrop validate`."""
+
+from __future__ import annotations
+
+import sys
+
+
+def register(sub) -> None:
+    p = sub.add_parser("validate", help="validate (not built yet)")
+    p.set_defaults(func=_run)
+
+
+def _run(args) -> int:
+    print("waterdrop: validate is not built yet", file=sys.stderr)
+    return 1

@@ -1,0 +1,243 @@
+"""A scene's physics description: parsed and checked in pure Python (no Taichi).
+
+A scene file (TOML) holds the sections `physics`, `fluid`, `container` and `world`; the app
+passes the whole scene dict to `PhysicsConfig.from_scene`, which reads only those. Each bad
+value raises ConfigError naming the key, e.g. "physics.stiffness: expected a number > 0".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from sim.errors import ConfigError
+
+PRESSURE_FORMS = ("accurate", "general")
+EOS_KINDS = ("linear", "tait")
+CONTAINER_KINDS = ("glass", "box", "none")
+
+
+@dataclass
+class FluidShape:
+    kind: str  # "box" | "sphere" | "cylinder"
+    min: tuple[float, float, float] = (0.0, 0.0, 0.0)  # box
+    max: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    center: tuple[float, float, float] = (0.0, 0.0, 0.0)  # sphere centre / cylinder bottom centre
+    radius: float = 0.0
+    height: float = 0.0
+
+
+@dataclass
+class ContainerConfig:
+    kind: str = "none"
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)  # glass: bottom centre, box: centre
+    radius: float = 0.1  # glass inner radius
+    height: float = 0.2  # glass wall height (drawn); the walls act up to the world's ceiling
+    size: tuple[float, float, float] = (0.2, 0.2, 0.2)  # box inner size
+    friction: float = 0.1  # fraction of the tangential velocity removed on contact
+
+
+@dataclass
+class PhysicsConfig:
+    # physics
+    pressure: str = "accurate"
+    eos: str = "linear"
+    stiffness: float = 100.0  # K in p = K (rho - rho0), m^2/s^2; the sound speed is sqrt(K)
+    tait_gamma: float = 7.0
+    rest_density: float = 1000.0
+    viscosity: float = 0.0  # dynamic viscosity mu (Pa s); 0 compiles it out
+    surface_tension: float = 0.0  # sigma (N/m); 0 compiles it out
+    surface_threshold: float = 0.1  # |grad rho| above this * rho0 / h marks a surface particle
+    xsph: float = 0.0  # XSPH epsilon in [0, 1]; 0 compiles it out
+    gravity: tuple[float, float, float] = (0.0, -9.81, 0.0)
+    dt: float | None = None  # None = "auto"
+    cfl: float = 0.4
+    max_substeps: int = 2000  # per advance() call; more is a SimError
+    clamp_negative_pressure: bool = True
+    external_force: bool = False
+    deterministic: bool = True
+    max_neighbours: int = 64
+    # fluid
+    spacing: float = 0.02
+    support: float = 2.0  # h / spacing
+    velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    angular_velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)  # about the fluid's centre
+    shapes: list[FluidShape] = field(default_factory=list)
+    jitter: float = 0.0  # random offset of the initial lattice, fraction of spacing
+    # container and world
+    container: ContainerConfig = field(default_factory=ContainerConfig)
+    world_min: tuple[float, float, float] = (-1.0, 0.0, -1.0)
+    world_max: tuple[float, float, float] = (1.0, 2.0, 1.0)
+
+    @property
+    def h(self) -> float:
+        return self.spacing * self.support
+
+    @property
+    def sound_speed(self) -> float:
+        return math.sqrt(self.stiffness)
+
+    @staticmethod
+    def from_scene(scene: dict) -> PhysicsConfig:
+        cfg = PhysicsConfig()
+        _read_physics(cfg, _section(scene, "physics"))
+        _read_fluid(cfg, _section(scene, "fluid"))
+        _read_container(cfg, _section(scene, "container"))
+        _read_world(cfg, _section(scene, "world"))
+        _check_whole(cfg)
+        return cfg
+
+
+# --- readers -------------------------------------------------------------------------------------
+
+
+def _section(scene: dict, name: str) -> dict:
+    sec = scene.get(name, {})
+    if not isinstance(sec, dict):
+        raise ConfigError(f"{name}: expected a table")
+    return sec
+
+
+def _unknown(sec: dict, prefix: str, known: set[str]) -> None:
+    for k in sec:
+        if k not in known:
+            raise ConfigError(f"{prefix}.{k}: unknown key (known: {', '.join(sorted(known))})")
+
+
+def _num(sec: dict, prefix: str, key: str, default: float, lo: float | None = None,
+         hi: float | None = None, lo_open: bool = False) -> float:
+    v = sec.get(key, default)
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ConfigError(f"{prefix}.{key}: expected a number, got {v!r}")
+    if lo is not None and (v <= lo if lo_open else v < lo):
+        raise ConfigError(f"{prefix}.{key}: expected a number {'>' if lo_open else '>='} {lo}, got {v!r}")
+    if hi is not None and v > hi:
+        raise ConfigError(f"{prefix}.{key}: expected a number <= {hi}, got {v!r}")
+    return float(v)
+
+
+def _vec3(sec: dict, prefix: str, key: str, default) -> tuple[float, float, float]:
+    v = sec.get(key, default)
+    if (not isinstance(v, (list, tuple)) or len(v) != 3
+            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+                       for x in v)):
+        raise ConfigError(f"{prefix}.{key}: expected a list of 3 numbers, got {v!r}")
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def _choice(sec: dict, prefix: str, key: str, default: str, options: tuple[str, ...]) -> str:
+    v = sec.get(key, default)
+    if v not in options:
+        raise ConfigError(f"{prefix}.{key}: expected one of {', '.join(options)}, got {v!r}")
+    return v
+
+
+def _bool(sec: dict, prefix: str, key: str, default: bool) -> bool:
+    v = sec.get(key, default)
+    if not isinstance(v, bool):
+        raise ConfigError(f"{prefix}.{key}: expected true or false, got {v!r}")
+    return v
+
+
+def _read_physics(cfg: PhysicsConfig, s: dict) -> None:
+    p = "physics"
+    _unknown(s, p, {"pressure", "eos", "stiffness", "tait_gamma", "rest_density", "viscosity",
+                    "surface_tension", "surface_threshold", "xsph", "gravity", "dt", "cfl",
+                    "max_substeps", "clamp_negative_pressure", "external_force", "deterministic",
+                    "max_neighbours", "accepted_density_error"})
+    cfg.pressure = _choice(s, p, "pressure", cfg.pressure, PRESSURE_FORMS)
+    cfg.eos = _choice(s, p, "eos", cfg.eos, EOS_KINDS)
+    cfg.stiffness = _num(s, p, "stiffness", cfg.stiffness, 0.0, lo_open=True)
+    cfg.tait_gamma = _num(s, p, "tait_gamma", cfg.tait_gamma, 1.0)
+    cfg.rest_density = _num(s, p, "rest_density", cfg.rest_density, 0.0, lo_open=True)
+    cfg.viscosity = _num(s, p, "viscosity", cfg.viscosity, 0.0)
+    cfg.surface_tension = _num(s, p, "surface_tension", cfg.surface_tension, 0.0)
+    cfg.surface_threshold = _num(s, p, "surface_threshold", cfg.surface_threshold, 0.0)
+    cfg.xsph = _num(s, p, "xsph", cfg.xsph, 0.0, 1.0)
+    cfg.gravity = _vec3(s, p, "gravity", cfg.gravity)
+    dt = s.get("dt", "auto")
+    if dt == "auto":
+        cfg.dt = None
+    else:
+        cfg.dt = _num(s, p, "dt", 0.0, 0.0, lo_open=True) if not isinstance(dt, str) else None
+        if isinstance(dt, str):
+            raise ConfigError(f"physics.dt: expected \"auto\" or a time step in seconds, got {dt!r}")
+    cfg.cfl = _num(s, p, "cfl", cfg.cfl, 0.0, 1.0, lo_open=True)
+    cfg.max_substeps = int(_num(s, p, "max_substeps", cfg.max_substeps, 1.0))
+    cfg.clamp_negative_pressure = _bool(s, p, "clamp_negative_pressure", cfg.clamp_negative_pressure)
+    cfg.external_force = _bool(s, p, "external_force", cfg.external_force)
+    cfg.deterministic = _bool(s, p, "deterministic", cfg.deterministic)
+    cfg.max_neighbours = int(_num(s, p, "max_neighbours", cfg.max_neighbours, 8.0, 256.0))
+
+
+def _read_fluid(cfg: PhysicsConfig, s: dict) -> None:
+    p = "fluid"
+    _unknown(s, p, {"spacing", "support", "velocity", "angular_velocity", "box", "sphere", "cylinder",
+                    "jitter"})
+    cfg.spacing = _num(s, p, "spacing", cfg.spacing, 0.0, lo_open=True)
+    cfg.support = _num(s, p, "support", cfg.support, 1.0, 4.0, lo_open=True)
+    cfg.velocity = _vec3(s, p, "velocity", cfg.velocity)
+    cfg.angular_velocity = _vec3(s, p, "angular_velocity", cfg.angular_velocity)
+    cfg.jitter = _num(s, p, "jitter", cfg.jitter, 0.0, 0.5)
+    cfg.shapes = []
+    for kind in ("box", "sphere", "cylinder"):
+        items = s.get(kind, [])
+        if isinstance(items, dict):
+            items = [items]
+        if not isinstance(items, list):
+            raise ConfigError(f"fluid.{kind}: expected a table or a list of tables")
+        for i, it in enumerate(items):
+            q = f"fluid.{kind}[{i}]"
+            if not isinstance(it, dict):
+                raise ConfigError(f"{q}: expected a table")
+            if kind == "box":
+                _unknown(it, q, {"min", "max"})
+                lo, hi = _vec3(it, q, "min", None), _vec3(it, q, "max", None)
+                if not all(a < b for a, b in zip(lo, hi, strict=True)):
+                    raise ConfigError(f"{q}: min must be below max on every axis")
+                cfg.shapes.append(FluidShape("box", min=lo, max=hi))
+            elif kind == "sphere":
+                _unknown(it, q, {"center", "radius"})
+                cfg.shapes.append(FluidShape("sphere", center=_vec3(it, q, "center", None),
+                                             radius=_num(it, q, "radius", 0.0, 0.0, lo_open=True)))
+            else:
+                _unknown(it, q, {"center", "radius", "height"})
+                cfg.shapes.append(FluidShape("cylinder", center=_vec3(it, q, "center", None),
+                                             radius=_num(it, q, "radius", 0.0, 0.0, lo_open=True),
+                                             height=_num(it, q, "height", 0.0, 0.0, lo_open=True)))
+
+
+def _read_container(cfg: PhysicsConfig, s: dict) -> None:
+    p = "container"
+    _unknown(s, p, {"type", "position", "radius", "height", "size", "friction"})
+    c = ContainerConfig()
+    c.kind = _choice(s, p, "type", c.kind, CONTAINER_KINDS)
+    c.position = _vec3(s, p, "position", c.position)
+    c.radius = _num(s, p, "radius", c.radius, 0.0, lo_open=True)
+    c.height = _num(s, p, "height", c.height, 0.0, lo_open=True)
+    c.size = _vec3(s, p, "size", c.size)
+    if min(c.size) <= 0:
+        raise ConfigError("container.size: every side must be > 0")
+    c.friction = _num(s, p, "friction", c.friction, 0.0, 1.0)
+    cfg.container = c
+
+
+def _read_world(cfg: PhysicsConfig, s: dict) -> None:
+    p = "world"
+    _unknown(s, p, {"min", "max"})
+    cfg.world_min = _vec3(s, p, "min", cfg.world_min)
+    cfg.world_max = _vec3(s, p, "max", cfg.world_max)
+    if not all(a < b for a, b in zip(cfg.world_min, cfg.world_max, strict=True)):
+        raise ConfigError("world.min: must be below world.max on every axis")
+
+
+def _check_whole(cfg: PhysicsConfig) -> None:
+    span = min(b - a for a, b in zip(cfg.world_min, cfg.world_max, strict=True))
+    if cfg.h * 2 > span:
+        raise ConfigError("fluid.spacing: the support radius is larger than the world")
+    cells = 1
+    for a, b in zip(cfg.world_min, cfg.world_max, strict=True):
+        cells *= math.ceil((b - a) / cfg.h)
+    if cells > 64_000_000:
+        raise ConfigError(f"fluid.spacing: the world holds {cells} grid cells; use a larger spacing "
+                          "or a smaller world")
