@@ -1,0 +1,236 @@
+"""Frames for the main loop: the visitor's source, camera loss and retry, attract mode.
+
+`Feed.next()` returns one `FeedFrame` per loop iteration, or None when a file source ends.
+
+- Tracking of the next frame runs in a worker thread while the loop simulates and renders the
+  current one. The loop always waits for frame k before using it, so a file source gives the same
+  frames and hands in the same order every time (deterministic).
+- A live camera that fails (an exception, or its iterator ending) is not the end: the feed keeps
+  producing empty frames at the nominal rate with a notice, tries to reopen the camera every
+  `retry` seconds and carries on when it is back.
+- Attract mode (live only): after `attract_after` seconds with no hand, the hands of a bundled
+  landmark recording drive the scene (looped) until the camera sees a hand again.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass, field
+
+log = logging.getLogger("waterdrop.feed")
+
+
+@dataclass
+class FeedFrame:
+    t: float  # source timestamp (s)
+    index: int
+    image: object | None  # BGR frame or None
+    hands: list  # HandObservation list (possibly empty)
+    notice: str | None = None  # e.g. camera lost
+    attract: bool = False  # hands come from the attract recording
+    restart: bool = False  # the interaction should start afresh (visitor arrived, demo restarted)
+    track_ms: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+
+class _Opened:
+    """An open source and its iterator."""
+
+    def __init__(self, src) -> None:
+        self.src = src
+        self.it: Iterator = iter(src)
+
+    def close(self) -> None:
+        try:
+            self.src.close()
+        except Exception:  # noqa: BLE001 - closing a broken camera must not stop the kiosk
+            log.debug("closing source failed", exc_info=True)
+
+
+class Feed:
+    def __init__(
+        self,
+        open_source: Callable[[], object],
+        *,
+        tracker=None,
+        live: bool | None = None,
+        fps: float | None = None,
+        retry: float = 1.0,
+        open_attract: Callable[[], object] | None = None,
+        attract_after: float = 20.0,
+        threaded: bool = True,
+        clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
+        self._open_source = open_source
+        self._tracker = tracker
+        self._clock, self._sleep = clock, sleep
+        self._retry = retry
+        self._open_attract = open_attract
+        self._attract_after = attract_after
+        self._main: _Opened | None = _Opened(open_source())  # the first open must work: bad input
+        src = self._main.src
+        self.live = bool(getattr(src, "is_live", False)) if live is None else live
+        self.fps = float(fps or getattr(src, "fps", 0) or 30.0)
+        self.size = getattr(src, "size", None)
+        self.lost_since: float | None = None
+        self.reconnects = 0
+        self._next_retry = 0.0
+        self._lost_tick = 0.0
+        self._synthetic = 0
+        self._last_hand = clock()
+        self._attract: _Opened | None = None
+        self._attract_t0 = 0.0
+        self._attract_hands: list = []
+        self._ended = False
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="track") if threaded else None
+        self._pending: Future | None = None
+
+    # --- the public side ---------------------------------------------------------------------
+
+    def next(self) -> FeedFrame | None:
+        if self._pool is None:
+            return self._produce()
+        if self._pending is None:
+            self._pending = self._pool.submit(self._produce)
+        ff = self._pending.result()
+        self._pending = self._pool.submit(self._produce) if ff is not None else None
+        return ff
+
+    @property
+    def in_attract(self) -> bool:
+        return self._attract is not None
+
+    def close(self) -> None:
+        if self._pending is not None:
+            try:
+                self._pending.result()
+            except Exception:  # noqa: BLE001
+                pass
+            self._pending = None
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+        for o in (self._main, self._attract):
+            if o is not None:
+                o.close()
+        self._main = self._attract = None
+
+    # --- one frame (runs in the worker thread) -----------------------------------------------
+
+    def _produce(self) -> FeedFrame | None:
+        if self._ended:
+            return None
+        ff = self._read_main()
+        if ff is None:
+            self._ended = True
+            return None
+        if self.live:
+            self._attract_step(ff)
+        return ff
+
+    def _read_main(self) -> FeedFrame | None:
+        if self._main is not None:
+            try:
+                frame = next(self._main.it)
+            except StopIteration:
+                if not self.live:
+                    return None
+                self._lose("camera stream ended")
+            except Exception as e:  # noqa: BLE001 - a live camera failing must not stop the kiosk
+                if not self.live:
+                    raise
+                self._lose(f"{type(e).__name__}: {e}")
+            else:
+                return self._observe(frame)
+        return self._lost_frame()
+
+    def _observe(self, frame) -> FeedFrame:
+        hands = frame.hands
+        ms = 0.0
+        if hands is None:
+            if self._tracker is not None and frame.image is not None:
+                t0 = time.perf_counter()
+                hands = self._tracker.observe(frame)
+                ms = (time.perf_counter() - t0) * 1000.0
+            else:
+                hands = []
+        return FeedFrame(t=float(frame.t), index=int(frame.index), image=frame.image, hands=list(hands),
+                         track_ms=ms)
+
+    def _lose(self, why: str) -> None:
+        log.warning("camera lost (%s); retrying every %.1f s", why, self._retry)
+        if self._main is not None:
+            self._main.close()
+        self._main = None
+        now = self._clock()
+        self.lost_since = now
+        self._next_retry = now + self._retry
+        self._lost_tick = now
+
+    def _lost_frame(self) -> FeedFrame:
+        # Pace the empty frames at the nominal rate; nothing else blocks while the camera is gone.
+        self._lost_tick += 1.0 / self.fps
+        wait = self._lost_tick - self._clock()
+        if wait > 0:
+            self._sleep(wait)
+        now = self._clock()
+        if now >= self._next_retry:
+            self._next_retry = now + self._retry
+            try:
+                self._main = _Opened(self._open_source())
+            except Exception as e:  # noqa: BLE001
+                log.debug("camera retry failed: %s", e)
+            else:
+                self.reconnects += 1
+                gone = now - (self.lost_since or now)
+                log.info("camera back after %.1f s", gone)
+                self.lost_since = None
+                ff = self._read_main()
+                if ff is not None:
+                    return ff
+        self._synthetic += 1
+        return FeedFrame(t=now, index=-self._synthetic, image=None, hands=[],
+                         notice="camera lost - reconnecting")
+
+    def _attract_step(self, ff: FeedFrame) -> None:
+        now = self._clock()
+        if ff.hands:
+            self._last_hand = now
+            if self._attract is not None:
+                log.info("visitor arrived; attract mode off")
+                self._attract.close()
+                self._attract = None
+                ff.restart = True
+            return
+        if self._attract is None:
+            if self._open_attract is None or now - self._last_hand < self._attract_after:
+                return
+            try:
+                self._attract = _Opened(self._open_attract())
+            except Exception as e:  # noqa: BLE001 - a broken demo file must not stop the kiosk
+                log.error("attract recording unusable (%s); attract mode off", e)
+                self._open_attract = None
+                return
+            log.info("no visitor for %.0f s; attract mode on", self._attract_after)
+            self._attract_t0 = now
+            self._attract_hands = []
+            ff.restart = True
+        # Play the recording on the loop's clock: take every recorded frame that is due.
+        elapsed = now - self._attract_t0
+        while True:
+            try:
+                rec = next(self._attract.it)
+            except StopIteration:
+                self._attract.close()
+                self._attract = _Opened(self._open_attract())
+                self._attract_t0 = now
+                ff.restart = True
+                break
+            self._attract_hands = list(rec.hands or [])
+            if rec.t >= elapsed:
+                break
+        ff.hands = self._attract_hands
+        ff.attract = True

@@ -1,0 +1,283 @@
+"""The paced main loop: feed -> interaction -> sim.advance -> render -> HUD -> sink.
+
+One `Kiosk.step()` is one source frame. The frame interval comes from the source's timestamps
+(app.pacing), so a replayed file gives the same simulation every time; live, the simulation runs
+in slow motion by the measured factor when the machine cannot keep up, and stale camera frames
+are dropped (counted, shown). A SimError resets the scene and the loop goes on.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from app.pacing import Pacer
+
+log = logging.getLogger("waterdrop.loop")
+
+
+@dataclass
+class FrameRecord:
+    index: int  # source frame index (negative: a frame made while the camera was lost)
+    t: float  # source time (s)
+    sim_time: float  # simulated time after this frame (s)
+    state: str  # interaction state
+    events: list[str]
+    container: tuple[float, float, float] | None
+    factor: float
+    attract: bool
+    ms: dict
+
+
+@dataclass
+class Summary:
+    frames: int = 0
+    wall_s: float = 0.0
+    sim_time: float = 0.0
+    dropped: int = 0
+    resets: int = 0
+    reconnects: int = 0
+    first_frame_s: float | None = None  # wall seconds from loop start to the first frame out
+    factors: list[float] = field(default_factory=list)
+    records: list[FrameRecord] = field(default_factory=list)
+
+    @property
+    def fps(self) -> float:
+        return self.frames / self.wall_s if self.wall_s > 0 else 0.0
+
+    def as_dict(self) -> dict:
+        ms_keys = sorted({k for r in self.records for k in r.ms})
+        mean_ms = {k: round(float(np.mean([r.ms.get(k, 0.0) for r in self.records])), 3) for k in ms_keys}
+        return {
+            "frames": self.frames, "wall_s": round(self.wall_s, 3), "fps": round(self.fps, 2),
+            "sim_time": round(self.sim_time, 4), "dropped": self.dropped, "resets": self.resets,
+            "reconnects": self.reconnects,
+            "slow_motion_mean": round(float(np.mean(self.factors)), 3) if self.factors else None,
+            "slow_motion_last": self.factors[-1] if self.factors else None,
+            "ms_mean": mean_ms,
+        }
+
+
+def to_sim_control(ctrl, *, use_force: bool, bounds=None):
+    """gestures.Control -> sim.Control (target -> container position, force -> force)."""
+    import sim
+
+    if ctrl is None:
+        return sim.Control()
+    target = getattr(ctrl, "target", None)
+    if target is not None and bounds is not None:
+        lo, hi = bounds
+        target = tuple(float(min(max(v, a), b)) for v, a, b in zip(target, lo, hi, strict=True))
+    force = tuple(float(v) for v in getattr(ctrl, "force", (0.0, 0.0, 0.0))) if use_force else (0.0, 0.0, 0.0)
+    return sim.Control(container_position=target, force=force)
+
+
+def container_bounds(cfg) -> tuple[tuple, tuple] | None:
+    """Where the container's reference point may go so its walls stay inside the world."""
+    c = cfg.container
+    if c.kind == "none":
+        return None
+    if c.kind == "glass":
+        half = (c.radius, 0.0, c.radius)
+    else:
+        half = tuple(s / 2 for s in c.size)
+    margin = cfg.h
+    lo = tuple(w + hh + margin for w, hh in zip(cfg.world_min, half, strict=True))
+    hi = tuple(w - hh - margin for w, hh in zip(cfg.world_max, half, strict=True))
+    lo = tuple(min(a, p) for a, p in zip(lo, c.position, strict=True))
+    hi = tuple(max(b, p) for b, p in zip(hi, c.position, strict=True))
+    if c.kind == "glass":  # the glass stands on its floor: only slide it
+        lo = (lo[0], c.position[1], lo[2])
+        hi = (hi[0], c.position[1], hi[2])
+    return lo, hi
+
+
+class Kiosk:
+    """Owns one run of the loop. `make_interaction()` builds a fresh gestures.Interaction."""
+
+    def __init__(
+        self,
+        *,
+        fluid,
+        feed,
+        make_interaction: Callable[[], object],
+        pacer: Pacer,
+        renderer=None,
+        sink=None,
+        hud=None,
+        hint: str | None = None,
+        pace_wall: bool = False,
+        log_every: float = 5.0,
+        keep_records: bool = True,
+        clock: Callable[[], float] = time.perf_counter,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
+        self.fluid = fluid
+        self.feed = feed
+        self._make_interaction = make_interaction
+        self.interaction = make_interaction()
+        self.pacer = pacer
+        self.renderer = renderer
+        self.sink = sink
+        self.hud = hud  # callable(img, lines, skeleton, hint) -> img, or None
+        self.show_hud = hud is not None
+        self.hint = hint
+        self.pace_wall = pace_wall  # file source shown in a window: play at the file's rate
+        self.log_every = log_every
+        self.keep_records = keep_records
+        self._clock, self._sleep = clock, sleep
+        cfg = fluid.cfg
+        self._use_force = bool(getattr(cfg, "external_force", False))
+        self._bounds = container_bounds(cfg)
+        self.summary = Summary()
+        self.last_gesture: str | None = None
+        self._state = "idle"
+        self._t_loop = 0.0
+        self._start: float | None = None
+        self._t_src0: float | None = None
+        self._last_log = 0.0
+        self._fps_ema: float | None = None
+        self._last_frame_end: float | None = None
+
+    def reset_scene(self) -> None:
+        self.fluid.reset()
+        self.interaction = self._make_interaction()
+
+    def step(self) -> bool:
+        """One frame. False when the source ended or the window asked to quit."""
+        clock = self._clock
+        if self._start is None:
+            self._start = clock()
+        t0 = clock()
+        ff = self.feed.next()
+        t_fed = clock()
+        if ff is None:
+            return False
+        interval = self.pacer.interval(ff.t)
+        self._t_loop += interval
+        if ff.restart:
+            self.interaction = self._make_interaction()
+        out = self.interaction.update(self._t_loop, ff.hands)
+        self._state = getattr(out, "state", "idle")
+        events = [getattr(e, "gesture", str(e)) for e in (getattr(out, "events", None) or [])]
+        if events:
+            self.last_gesture = events[-1]
+            log.info("t=%.2f frame %d: %s -> %s", ff.t, ff.index, ", ".join(events), self._state)
+        control = to_sim_control(getattr(out, "control", None), use_force=self._use_force,
+                                 bounds=self._bounds)
+        sim_dt = self.pacer.sim_interval(interval)
+        ts = clock()
+        try:
+            self.fluid.advance(sim_dt, control)
+        except Exception as e:  # sim.SimError and Taichi errors alike: reset, go on
+            import sim
+
+            if not isinstance(e, sim.SimError):
+                raise
+            self.summary.resets += 1
+            log.error("simulation failed at t=%.2f (%s); scene reset", ff.t, e)
+            self.reset_scene()
+        sim_wall = clock() - ts
+        state = self.fluid.state()
+        img = None
+        tr = clock()
+        if self.renderer is not None:
+            img = self.renderer.frame(state.positions, state.container)
+            if self.show_hud and self.hud is not None:
+                img = self.hud(img, self._hud_lines(ff), self._skeleton(out), self.hint)
+        render_wall = clock() - tr
+        if self.pace_wall:
+            self._wait_until_due(ff.t)
+        quit_asked = False
+        if self.sink is not None and img is not None:
+            for cmd in self.sink.write(img) or ():
+                if cmd == "quit":
+                    quit_asked = True
+                elif cmd == "reset":
+                    log.info("scene reset (key)")
+                    self.reset_scene()
+                elif cmd == "hud":
+                    self.show_hud = not self.show_hud
+        t_end = clock()
+        work = (t_end - t0) - (t_fed - t0)  # time blocked on the feed is not the loop's cost
+        self.pacer.observe(sim_wall, sim_dt, work)
+        self._account(ff, state, events, {
+            "feed_wait": (t_fed - t0) * 1e3, "track": ff.track_ms, "sim": sim_wall * 1e3,
+            "render": render_wall * 1e3, "frame": (t_end - t0) * 1e3}, t_end)
+        return not quit_asked
+
+    def run(self, frames: int | None = None) -> Summary:
+        try:
+            while frames is None or self.summary.frames < frames:
+                if not self.step():
+                    break
+        finally:
+            self.feed.close()
+            if self.sink is not None:
+                self.sink.close()
+        s = self.summary
+        s.dropped = self.pacer.dropped
+        s.reconnects = getattr(self.feed, "reconnects", 0)
+        s.wall_s = (self._clock() - self._start) if self._start is not None else 0.0
+        return s
+
+    # --- helpers ------------------------------------------------------------------------------
+
+    def _wait_until_due(self, t_src: float) -> None:
+        now = self._clock()
+        if self._t_src0 is None:
+            self._t_src0 = t_src
+            self._wall0 = now
+            return
+        due = self._wall0 + (t_src - self._t_src0)
+        if due > now:
+            self._sleep(due - now)
+
+    def _account(self, ff, state, events, ms, t_end) -> None:
+        s = self.summary
+        s.frames += 1
+        s.sim_time = float(state.time)
+        s.factors.append(self.pacer.factor)
+        if s.first_frame_s is None:
+            s.first_frame_s = t_end - self._start
+        if self._last_frame_end is not None:
+            dt = t_end - self._last_frame_end
+            if dt > 0:
+                self._fps_ema = 1.0 / dt if self._fps_ema is None else 0.9 * self._fps_ema + 0.1 / dt
+        self._last_frame_end = t_end
+        c = state.container or {}
+        pos = tuple(float(v) for v in c["position"]) if "position" in c else None
+        if self.keep_records:
+            s.records.append(FrameRecord(ff.index, ff.t, float(state.time), self._state, events, pos,
+                                         self.pacer.factor, ff.attract, ms))
+        if t_end - self._last_log >= self.log_every:
+            self._last_log = t_end
+            st = self.fluid.stats()
+            log.info("frame %d: %.1f fps, slow-motion x%.2f, dropped %d, %s substeps, density error "
+                     "max %.3f, state %s%s", s.frames, self._fps_ema or 0.0, self.pacer.factor,
+                     self.pacer.dropped, st.get("substeps"), st.get("density_error_max", float("nan")),
+                     self._state, " (attract)" if ff.attract else "")
+
+    def _hud_lines(self, ff) -> list[str]:
+        lines = [f"{self._fps_ema or 0.0:4.1f} fps   slow motion x{self.pacer.factor:.2f}",
+                 f"{self._state.upper()}   last gesture: {self.last_gesture or '-'}"]
+        if self.pacer.dropped:
+            lines.append(f"dropped frames: {self.pacer.dropped}")
+        if ff.attract:
+            lines.append("demo - wave to take over")
+        if ff.notice:
+            lines.append(ff.notice)
+        if self.summary.resets:
+            lines.append(f"scene resets: {self.summary.resets}")
+        return lines
+
+    @staticmethod
+    def _skeleton(out):
+        hand = getattr(out, "hand", None)
+        if hand is None:
+            return None
+        return [np.asarray(hand.landmarks)[:, :2]]
