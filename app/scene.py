@@ -70,10 +70,12 @@ class Scene:
             raise SceneError(f"{self.path}: {e}") from None
 
     def render_config(self):
-        from render import RenderConfig
-
         try:
-            return RenderConfig.from_scene(self.data)
+            from render import RenderConfig
+        except ImportError:
+            from render.config import RenderConfig
+        try:
+            return RenderConfig.from_scene(self.data, base_dir=str(self.path.parent))
         except ValueError as e:
             raise SceneError(f"{self.path}: {e}") from None
 
