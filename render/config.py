@@ -1,0 +1,200 @@
+"""A scene's rendering description: parsed and checked in pure Python (no Taichi).
+
+`RenderConfig.from_scene(scene)` reads the `render`, `camera` and `environment` tables of a scene
+dict. Each bad value raises RenderConfigError naming the key, e.g.
+"render.width: expected an integer in [16, 7680], got 'big'".
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field, replace
+
+REFRACTION_MODES = ("two_surface", "single")
+ENVIRONMENT_KINDS = ("procedural", "cubemap", "equirect")
+# Cube faces in the order the `environment.files` list gives them.
+CUBE_FACES = ("+x", "-x", "+y", "-y", "+z", "-z")
+
+
+class RenderConfigError(ValueError):
+    """A scene's render/camera/environment description is invalid; the message names the key."""
+
+
+@dataclass
+class CameraConfig:
+    position: tuple[float, float, float] = (0.0, 0.12, 0.4)
+    target: tuple[float, float, float] = (0.0, 0.06, 0.0)
+    fov: float = 40.0  # vertical field of view, degrees
+
+
+@dataclass
+class EnvironmentConfig:
+    kind: str = "procedural"
+    sun_direction: tuple[float, float, float] = (-0.5, 0.55, -0.65)  # towards the sun; normalised
+    files: tuple[str, ...] = ()  # cubemap: six images (+x, -x, +y, -y, +z, -z); equirect: one
+    resolution: int = 1024  # width of the equirectangular map the environment is baked into
+
+
+@dataclass
+class RenderConfig:
+    width: int = 640
+    height: int = 360
+    iso: float = 0.5  # iso level of the normalised density (1 = fluid interior)
+    voxel: float = 0.5  # voxel edge, in particle spacings
+    smoothing: float = 1.0  # Gaussian stamp sigma, in particle spacings
+    max_grid: int = 128  # cap on the density grid's size per axis (voxels grow beyond it)
+    step: float = 1.0  # ray-march step, in voxels
+    bisection: int = 5  # bisection steps towards the iso-surface
+    refraction: str = "two_surface"  # "two_surface" (paper: back surface marched) | "single"
+    absorption: tuple[float, float, float] = (0.0, 0.0, 0.0)  # Beer-Lambert, 1/m per RGB; 0 = off
+    container: bool = True  # draw the container (glass/box)
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    environment: EnvironmentConfig = field(default_factory=EnvironmentConfig)
+
+    @property
+    def absorbs(self) -> bool:
+        return any(a > 0.0 for a in self.absorption)
+
+    def with_size(self, width: int, height: int) -> RenderConfig:
+        return replace(self, width=int(width), height=int(height))
+
+    @staticmethod
+    def from_scene(scene: dict, base_dir: str | None = None) -> RenderConfig:
+        """Read the render, camera and environment tables; relative image paths resolve
+        against base_dir (the scene file's folder) when given."""
+        if not isinstance(scene, dict):
+            raise RenderConfigError("scene: expected a table")
+        rc = RenderConfig()
+        _read_render(rc, _section(scene, "render"))
+        rc.camera = _read_camera(_section(scene, "camera"))
+        rc.environment = _read_environment(_section(scene, "environment"), base_dir)
+        return rc
+
+
+# --- readers -------------------------------------------------------------------------------------
+
+
+def _section(scene: dict, name: str) -> dict:
+    sec = scene.get(name, {})
+    if not isinstance(sec, dict):
+        raise RenderConfigError(f"{name}: expected a table")
+    return sec
+
+
+def _check_known(sec: dict, prefix: str, known: set[str]) -> None:
+    for k in sec:
+        if k not in known:
+            raise RenderConfigError(f"{prefix}.{k}: unknown key (known: {', '.join(sorted(known))})")
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _float(sec: dict, key: str, prefix: str, default: float, lo: float, hi: float,
+           lo_open: bool = False) -> float:
+    v = sec.get(key, default)
+    ok = _is_number(v) and (v > lo if lo_open else v >= lo) and v <= hi
+    if not ok:
+        lo_txt = f"({lo}" if lo_open else f"[{lo}"
+        raise RenderConfigError(f"{prefix}.{key}: expected a number in {lo_txt}, {hi}], got {v!r}")
+    return float(v)
+
+
+def _int(sec: dict, key: str, prefix: str, default: int, lo: int, hi: int) -> int:
+    v = sec.get(key, default)
+    if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+        raise RenderConfigError(f"{prefix}.{key}: expected an integer in [{lo}, {hi}], got {v!r}")
+    return int(v)
+
+
+def _vec3(sec: dict, key: str, prefix: str, default) -> tuple[float, float, float]:
+    v = sec.get(key, default)
+    if not isinstance(v, (list, tuple)) or len(v) != 3 or not all(_is_number(x) for x in v):
+        raise RenderConfigError(f"{prefix}.{key}: expected a list of 3 numbers, got {v!r}")
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def _choice(sec: dict, key: str, prefix: str, default: str, options: tuple[str, ...]) -> str:
+    v = sec.get(key, default)
+    if v not in options:
+        raise RenderConfigError(f"{prefix}.{key}: expected one of {', '.join(options)}, got {v!r}")
+    return v
+
+
+def _bool(sec: dict, key: str, prefix: str, default: bool) -> bool:
+    v = sec.get(key, default)
+    if not isinstance(v, bool):
+        raise RenderConfigError(f"{prefix}.{key}: expected true or false, got {v!r}")
+    return v
+
+
+def _read_render(rc: RenderConfig, s: dict) -> None:
+    p = "render"
+    _check_known(s, p, {"width", "height", "iso", "voxel", "smoothing", "max_grid", "step",
+                        "bisection", "refraction", "absorption", "container"})
+    rc.width = _int(s, "width", p, rc.width, 16, 7680)
+    rc.height = _int(s, "height", p, rc.height, 16, 4320)
+    rc.iso = _float(s, "iso", p, rc.iso, 0.0, 0.95, lo_open=True)
+    rc.voxel = _float(s, "voxel", p, rc.voxel, 0.2, 2.0)
+    rc.smoothing = _float(s, "smoothing", p, rc.smoothing, 0.3, 3.0)
+    rc.max_grid = _int(s, "max_grid", p, rc.max_grid, 16, 256)
+    rc.step = _float(s, "step", p, rc.step, 0.02, 4.0)
+    rc.bisection = _int(s, "bisection", p, rc.bisection, 0, 40)
+    rc.refraction = _choice(s, "refraction", p, rc.refraction, REFRACTION_MODES)
+    rc.absorption = _vec3(s, "absorption", p, rc.absorption)
+    if any(a < 0.0 for a in rc.absorption):
+        raise RenderConfigError(f"render.absorption: expected numbers >= 0, got {list(rc.absorption)!r}")
+    rc.container = _bool(s, "container", p, rc.container)
+
+
+def _read_camera(s: dict) -> CameraConfig:
+    p = "camera"
+    _check_known(s, p, {"position", "target", "fov"})
+    cam = CameraConfig()
+    cam.position = _vec3(s, "position", p, cam.position)
+    cam.target = _vec3(s, "target", p, cam.target)
+    cam.fov = _float(s, "fov", p, cam.fov, 1.0, 150.0)
+    d = [t - q for t, q in zip(cam.target, cam.position, strict=True)]
+    n = math.sqrt(sum(x * x for x in d))
+    if n < 1e-9:
+        raise RenderConfigError("camera.target: must differ from camera.position")
+    if math.sqrt(d[0] ** 2 + d[2] ** 2) < 1e-6 * n:
+        raise RenderConfigError("camera.target: the camera must not look straight up or down (y is up)")
+    return cam
+
+
+def _read_environment(s: dict, base_dir: str | None) -> EnvironmentConfig:
+    p = "environment"
+    _check_known(s, p, {"kind", "sun_direction", "files", "file", "resolution"})
+    env = EnvironmentConfig()
+    env.kind = _choice(s, "kind", p, env.kind, ENVIRONMENT_KINDS)
+    sun = _vec3(s, "sun_direction", p, env.sun_direction)
+    n = math.sqrt(sum(x * x for x in sun))
+    if n < 1e-9:
+        raise RenderConfigError("environment.sun_direction: expected a non-zero vector")
+    env.sun_direction = (sun[0] / n, sun[1] / n, sun[2] / n)
+    env.resolution = _int(s, "resolution", p, env.resolution, 64, 8192)
+    if env.kind == "cubemap":
+        files = s.get("files")
+        if not isinstance(files, list) or len(files) != 6 or not all(isinstance(f, str) for f in files):
+            raise RenderConfigError(
+                f"environment.files: expected a list of 6 image paths ({', '.join(CUBE_FACES)}), "
+                f"got {files!r}")
+        env.files = tuple(_existing(f, f"environment.files[{i}]", base_dir) for i, f in enumerate(files))
+    elif env.kind == "equirect":
+        f = s.get("file")
+        if not isinstance(f, str):
+            raise RenderConfigError(f"environment.file: expected an image path, got {f!r}")
+        env.files = (_existing(f, "environment.file", base_dir),)
+    elif "files" in s or "file" in s:
+        raise RenderConfigError("environment.kind: image files given but kind is \"procedural\"")
+    return env
+
+
+def _existing(path: str, key: str, base_dir: str | None) -> str:
+    full = path if os.path.isabs(path) or base_dir is None else os.path.join(base_dir, path)
+    if not os.path.isfile(full):
+        raise RenderConfigError(f"{key}: file not found: {full}")
+    return full

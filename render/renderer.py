@@ -1,0 +1,155 @@
+"""The renderer: owns every Taichi field, builds the density volume and ray casts one frame."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import taichi as ti
+
+from render import environment, tracer, volume
+from render.camera import CameraBasis
+from render.config import RenderConfig
+from sim import backend
+
+CONTAINER_KINDS = {"none": tracer.KIND_NONE, "glass": tracer.KIND_GLASS, "box": tracer.KIND_BOX}
+
+
+def check_positions(positions) -> np.ndarray:
+    """(N, 3) finite float32 positions, contiguous; ValueError otherwise."""
+    p = np.asarray(positions)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"positions: expected an (N, 3) array, got shape {p.shape}")
+    p = np.ascontiguousarray(p, dtype=np.float32)
+    bad = ~np.isfinite(p).all(axis=1)
+    if bad.any():
+        first = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"positions: {int(bad.sum())} particle(s) have NaN or infinite coordinates "
+                         f"(first: particle {first})")
+    return p
+
+
+def container_args(container: dict | None) -> tuple:
+    """Kernel arguments (kind, position, yaw, radius, height, size) of a container dict."""
+    if not container:
+        return tracer.KIND_NONE, (0.0, 0.0, 0.0), 0.0, 0.0, 0.0, (0.0, 0.0, 0.0)
+    kind = container.get("kind", "none")
+    if kind not in CONTAINER_KINDS:
+        raise ValueError(f"container.kind: expected glass, box or none, got {kind!r}")
+    if kind == "none":
+        return tracer.KIND_NONE, (0.0, 0.0, 0.0), 0.0, 0.0, 0.0, (0.0, 0.0, 0.0)
+    try:
+        pos = tuple(float(v) for v in container["position"])
+        yaw = float(container.get("yaw", 0.0))
+        radius = float(container.get("radius", 0.0))
+        height = float(container.get("height", 0.0))
+        size = tuple(float(v) for v in container.get("size", (0.0, 0.0, 0.0)))
+    except (KeyError, TypeError, ValueError) as e:
+        raise ValueError(f"container: expected position (x, y, z), yaw, radius, height, size: {e}") from None
+    vals = (*pos, yaw, radius, height, *size)
+    if len(pos) != 3 or len(size) != 3 or not np.isfinite(vals).all():
+        raise ValueError(f"container: position and size need 3 finite numbers, got {container!r}")
+    if kind == "glass" and (radius <= 0.0 or height <= 0.0):
+        raise ValueError(f"container: a glass needs radius > 0 and height > 0, got {radius}, {height}")
+    if kind == "box" and min(size) <= 0.0:
+        raise ValueError(f"container: a box needs a size > 0 on every axis, got {size}")
+    return CONTAINER_KINDS[kind], pos, yaw, radius, height, size
+
+
+class Renderer:
+    """Ray-traced water for one scene: `frame(positions, container)` -> (H, W, 3) uint8 RGB."""
+
+    def __init__(self, rc: RenderConfig, spacing: float) -> None:
+        if not spacing > 0.0:
+            raise ValueError(f"spacing: expected a particle spacing > 0 (m), got {spacing!r}")
+        backend.init()
+        self.rc = rc
+        self.spacing = float(spacing)
+        self.width, self.height = rc.width, rc.height
+        self.timings = {"ms_volume": 0.0, "ms_raycast": 0.0}
+
+        env = environment.load(rc.environment)
+        self.env = ti.Vector.field(3, ti.f32, shape=env.shape[:2])
+        self.env.from_numpy(env)
+        self.bg = ti.Vector.field(3, ti.f32, shape=(self.height, self.width))
+        g = rc.max_grid
+        cells = g * g * g
+        nb = -(-g // volume.BLOCK)
+        self.counts = ti.field(ti.i32, shape=cells)
+        self.tmp_a = ti.field(ti.f32, shape=cells)
+        self.tmp_b = ti.field(ti.f32, shape=cells)
+        self.dens = ti.field(ti.f32, shape=cells)
+        self.grad = ti.Vector.field(3, ti.f32, shape=cells)
+        self.occ = ti.field(ti.i8, shape=nb * nb * nb)
+        self.weights = ti.field(ti.f32, shape=2 * volume.MAX_RADIUS + 1)
+        self._weights_key = None
+        self.set_camera(rc.camera)
+        self._plan = None
+        # Compile now, so the first real frame is not slow.
+        self.frame(np.zeros((0, 3), np.float32), None)
+        s = self.spacing
+        self.frame(np.array([[0.0, 0.0, 0.0], [s, 0.0, 0.0]], np.float32), None)
+
+    def set_camera(self, cam) -> None:
+        self.camera = CameraBasis.from_config(cam)
+        c = self.camera
+        tracer.bake_background(self.bg, self.env, self.width, self.height, c.fwd.astype(np.float32),
+                               c.right.astype(np.float32), c.up.astype(np.float32), c.tan_half)
+
+    def build_volume(self, positions: np.ndarray) -> volume.GridPlan:
+        """Density grid, gradient and block classes for these (checked) positions."""
+        rc = self.rc
+        plan = volume.plan_grid(positions.min(axis=0), positions.max(axis=0), self.spacing, rc.voxel,
+                                rc.smoothing, rc.max_grid)
+        key = (plan.radius, plan.weights.tobytes())
+        if key != self._weights_key:
+            w = np.zeros(2 * volume.MAX_RADIUS + 1, np.float32)
+            w[: plan.weights.size] = plan.weights
+            self.weights.from_numpy(w)
+            self._weights_key = key
+        dims = plan.dims
+        total = dims[0] * dims[1] * dims[2]
+        volume.clear_counts(self.counts, total)
+        volume.splat(positions, positions.shape[0], self.counts, plan.origin, 1.0 / plan.voxel, dims)
+        volume.blur(self.counts, self.tmp_a, self.weights, plan.radius, dims, 2, 1.0)
+        volume.blur(self.tmp_a, self.tmp_b, self.weights, plan.radius, dims, 1, 1.0)
+        volume.blur(self.tmp_b, self.dens, self.weights, plan.radius, dims, 0, plan.scale)
+        volume.gradient(self.dens, self.grad, dims)
+        volume.classify_blocks(self.dens, self.occ, dims, plan.blocks, rc.iso)
+        return plan
+
+    def density(self) -> np.ndarray:
+        """The last frame's density grid as (nx, ny, nz) (for tests and inspection)."""
+        d = self._plan.dims
+        return self.dens.to_numpy()[: d[0] * d[1] * d[2]].reshape(d)
+
+    def frame(self, positions, container: dict | None = None, out: np.ndarray | None = None) -> np.ndarray:
+        """Render particle positions (N, 3) m and the container; writes into `out` when given."""
+        p = check_positions(positions)
+        cargs = container_args(container)
+        if out is None:
+            out = np.empty((self.height, self.width, 3), np.uint8)
+        elif out.shape != (self.height, self.width, 3) or out.dtype != np.uint8 or not out.flags.c_contiguous:
+            raise ValueError(f"out: expected a contiguous ({self.height}, {self.width}, 3) uint8 array")
+        rc = self.rc
+        t0 = time.perf_counter()
+        has_fluid = p.shape[0] > 0
+        if has_fluid:
+            plan = self.build_volume(p)
+            self._plan = plan
+            ti.sync()
+        else:
+            plan = volume.plan_grid(np.zeros(3), np.zeros(3), self.spacing, rc.voxel, rc.smoothing, rc.max_grid)
+        t1 = time.perf_counter()
+        c = self.camera
+        kind, cpos, cyaw, crad, cheight, csize = cargs
+        tracer.trace(out, self.bg, self.env, self.dens, self.grad, self.occ,
+                     self.width, self.height, c.eye.astype(np.float32), c.fwd.astype(np.float32),
+                     c.right.astype(np.float32), c.up.astype(np.float32), c.tan_half,
+                     int(has_fluid), plan.origin, plan.voxel, plan.dims, plan.blocks, rc.iso, rc.step,
+                     rc.bisection, rc.absorption, kind, cpos, cyaw, crad, cheight, csize,
+                     rc.refraction == "two_surface", rc.absorbs, rc.container)
+        ti.sync()
+        t2 = time.perf_counter()
+        self.timings = {"ms_volume": (t1 - t0) * 1e3, "ms_raycast": (t2 - t1) * 1e3}
+        return out

@@ -1,0 +1,385 @@
+"""One-pass ray caster (paper section 4): march to the iso-surface, bisect, shade with Fresnel.
+
+Per pixel: the camera ray enters the volume's box at I and leaves at O; it marches from I,
+jumping over EMPTY blocks, until a sample lies inside; bisection between the last outside and the
+first inside sample converges to the surface point C. The refracted ray then marches inside the
+fluid (jumping over FULL blocks) to the back surface. The thin container is composited on top
+analytically. Work is in voxel coordinates inside the volume; distances convert back to metres
+for absorption and for depth ordering against the container.
+"""
+
+
+import math
+
+import taichi as ti
+
+from render.optics import ENTER_RATIO, LEAVE_RATIO, fresnel_exact, reflect, refract, schlick
+from render.volume import BLOCK, EMPTY, FULL, vidx
+
+INF = 1e30
+GLASS_RATIO = 1.0 / 1.5  # air into glass
+GLASS_WALL = 0.002  # m, wall thickness used for the glass's own absorption
+GLASS_ABSORB = 25.0  # 1/m; makes grazing walls darker so the outline reads
+GLASS_TINT = (0.97, 0.99, 0.98)
+RIM = 0.003  # m: band at the glass's lip and the box's edges drawn as frosted
+KIND_NONE, KIND_GLASS, KIND_BOX = 0, 1, 2
+
+
+@ti.func
+def env_lookup(env: ti.template(), d):
+    """Bilinear sample of the equirectangular map (row 0 looks up, centre column looks down -z)."""
+    eh, ew = env.shape[0], env.shape[1]
+    u = ti.atan2(d.x, -d.z) * (0.5 / math.pi) + 0.5
+    v = ti.acos(ti.min(ti.max(d.y, -1.0), 1.0)) * (1.0 / math.pi)
+    x = u * ew - 0.5
+    y = ti.min(ti.max(v * eh - 0.5, 0.0), eh - 1.0001)
+    x0 = ti.floor(x)
+    fx = x - x0
+    y0 = ti.floor(y)
+    fy = y - y0
+    ix0 = (ti.cast(x0, ti.i32) + ew) % ew
+    ix1 = (ix0 + 1) % ew
+    iy0 = ti.cast(y0, ti.i32)
+    iy1 = ti.min(iy0 + 1, eh - 1)
+    top = env[iy0, ix0] * (1.0 - fx) + env[iy0, ix1] * fx
+    bot = env[iy1, ix0] * (1.0 - fx) + env[iy1, ix1] * fx
+    return top * (1.0 - fy) + bot * fy
+
+
+@ti.func
+def camera_ray(x, y, w, h, fwd, right, up, tan_half):
+    sx = (2.0 * (x + 0.5) / w - 1.0) * tan_half * w / h
+    sy = (1.0 - 2.0 * (y + 0.5) / h) * tan_half
+    return (fwd + sx * right + sy * up).normalized()
+
+
+@ti.func
+def box_span(o, d, hi):
+    """Ray parameter range inside the box [0, hi]^3 (empty when t0 > t1)."""
+    inv = 1.0 / d
+    ta = (0.0 - o) * inv
+    tb = (hi - o) * inv
+    t0 = ti.max(ti.max(ti.min(ta[0], tb[0]), ti.min(ta[1], tb[1])), ti.min(ta[2], tb[2]))
+    t1 = ti.min(ti.min(ti.max(ta[0], tb[0]), ti.max(ta[1], tb[1])), ti.max(ta[2], tb[2]))
+    return ti.max(t0, 0.0), t1
+
+
+@ti.func
+def safe_dir(d):
+    """Avoid exact zero components so 1/d stays finite."""
+    e = 1e-7
+    return ti.Vector([ti.select(ti.abs(d[a]) < e, e, d[a]) for a in ti.static(range(3))])
+
+
+@ti.func
+def sample(dens: ti.template(), p, dims):
+    hi = ti.Vector([dims[0] - 1.0001, dims[1] - 1.0001, dims[2] - 1.0001])
+    q = ti.min(ti.max(p, 0.0), hi)
+    i = ti.cast(q, ti.i32)
+    f = q - i
+    sz = dims[2]
+    sy = dims[1] * dims[2]
+    b = vidx(i[0], i[1], i[2], dims)
+    c00 = dens[b] * (1.0 - f[2]) + dens[b + 1] * f[2]
+    c01 = dens[b + sz] * (1.0 - f[2]) + dens[b + sz + 1] * f[2]
+    c10 = dens[b + sy] * (1.0 - f[2]) + dens[b + sy + 1] * f[2]
+    c11 = dens[b + sy + sz] * (1.0 - f[2]) + dens[b + sy + sz + 1] * f[2]
+    c0 = c00 * (1.0 - f[1]) + c01 * f[1]
+    c1 = c10 * (1.0 - f[1]) + c11 * f[1]
+    return c0 * (1.0 - f[0]) + c1 * f[0]
+
+
+@ti.func
+def block_of(p, blocks):
+    b = ti.cast(ti.max(p, 0.0) * (1.0 / BLOCK), ti.i32)
+    return ti.min(b, blocks - 1)
+
+
+@ti.func
+def block_exit(o, inv, b):
+    """Ray parameter where the ray o + t d leaves block b (inv = 1/d)."""
+    lo = ti.cast(b * BLOCK, ti.f32)
+    hi = lo + BLOCK
+    ta = (lo - o) * inv
+    tb = (hi - o) * inv
+    return ti.min(ti.min(ti.max(ta[0], tb[0]), ti.max(ta[1], tb[1])), ti.max(ta[2], tb[2]))
+
+
+@ti.func
+def march(dens: ti.template(), occ: ti.template(), o, d, t0, t1, dims, blocks,
+          iso, step, nbisect, leaving: ti.template()):
+    """First crossing of the iso level along o + t d, t in [t0, t1].
+
+    leaving=False: from outside to inside (skips EMPTY blocks); leaving=True: from inside to
+    outside (skips FULL blocks). Returns (found, t)."""
+    inv = 1.0 / d
+    skip = FULL if ti.static(leaving) else EMPTY
+    t = t0
+    before = t0  # last parameter known to be on the starting side
+    found = 0
+    while t <= t1:
+        p = o + t * d
+        b = block_of(p, blocks)
+        if occ[(b[0] * blocks[1] + b[1]) * blocks[2] + b[2]] == skip:
+            te = block_exit(o, inv, b)
+            before = ti.max(te, t)
+            t = before + 1e-3
+        else:
+            v = sample(dens, p, dims)
+            crossed = v >= iso
+            if ti.static(leaving):
+                crossed = v < iso
+            if crossed:
+                found = 1
+                break
+            before = t
+            t += step
+    tc = t
+    if found:
+        lo = before
+        hi = t
+        for _ in range(nbisect):
+            m = 0.5 * (lo + hi)
+            inside = sample(dens, o + m * d, dims) >= iso
+            beyond = inside  # on the far side of the crossing
+            if ti.static(leaving):
+                beyond = not inside
+            if beyond:
+                hi = m
+            else:
+                lo = m
+        tc = 0.5 * (lo + hi)
+    return found, tc
+
+
+@ti.func
+def surface_normal(grad: ti.template(), p, dims, d):
+    """Unit normal at p facing the ray direction d (n . d <= 0); density grows into the fluid."""
+    g = sample_vec(grad, p, dims)
+    n = -d
+    ln = g.norm()
+    if ln > 1e-12:
+        n = -g / ln
+    if n.dot(d) > 0.0:
+        n = -n
+    return n
+
+
+@ti.func
+def sample_vec(grad: ti.template(), p, dims):
+    hi = ti.Vector([dims[0] - 1.0001, dims[1] - 1.0001, dims[2] - 1.0001])
+    q = ti.min(ti.max(p, 0.0), hi)
+    i = ti.cast(q, ti.i32)
+    f = q - i
+    sz = dims[2]
+    sy = dims[1] * dims[2]
+    b = vidx(i[0], i[1], i[2], dims)
+    c00 = grad[b] * (1.0 - f[2]) + grad[b + 1] * f[2]
+    c01 = grad[b + sz] * (1.0 - f[2]) + grad[b + sz + 1] * f[2]
+    c10 = grad[b + sy] * (1.0 - f[2]) + grad[b + sy + 1] * f[2]
+    c11 = grad[b + sy + sz] * (1.0 - f[2]) + grad[b + sy + sz + 1] * f[2]
+    c0 = c00 * (1.0 - f[1]) + c01 * f[1]
+    c1 = c10 * (1.0 - f[1]) + c11 * f[1]
+    return c0 * (1.0 - f[0]) + c1 * f[0]
+
+
+@ti.func
+def shade_water(env: ti.template(), dens: ti.template(), grad: ti.template(), occ: ti.template(),
+                ov, d, t_hit, dims, blocks, iso, step, nbisect,
+                voxel, absorption, two_surface: ti.template(), absorbs: ti.template()):
+    """Colour at the front surface point (paper 4.2, Steps 2-7, plus Beer-Lambert absorption)."""
+    p1 = ov + t_hit * d
+    n1 = surface_normal(grad, p1, dims, d)
+    cos1 = -n1.dot(d)
+    r_in = schlick(cos1, ENTER_RATIO)
+    refl1 = env_lookup(env, reflect(d, n1))
+    d2, _k = refract(d, n1, ENTER_RATIO)
+    d2 = safe_dir(d2.normalized())
+    inner = ti.Vector([0.0, 0.0, 0.0])
+    path = 0.0  # voxels travelled inside the fluid
+    if ti.static(two_surface):
+        hi = ti.Vector([dims[0] - 1.0, dims[1] - 1.0, dims[2] - 1.0])
+        _t0, t_out = box_span(p1, d2, hi)
+        found, t2 = march(dens, occ, p1, d2, 0.05, t_out, dims, blocks, iso, step, nbisect, True)
+        if found == 0:
+            t2 = t_out
+        path = t2
+        p2 = p1 + t2 * d2
+        # normal facing the ray coming from inside
+        n2 = -d2
+        if found:
+            n2 = surface_normal(grad, p2, dims, d2)
+        cos2 = -n2.dot(d2)
+        r_out = fresnel_exact(cos2, LEAVE_RATIO)
+        refl2 = env_lookup(env, reflect(d2, n2))
+        d3, k = refract(d2, n2, LEAVE_RATIO)
+        refr2 = refl2
+        if k > 0.0:
+            refr2 = env_lookup(env, d3.normalized())
+        inner = r_out * refl2 + (1.0 - r_out) * refr2
+    else:
+        inner = env_lookup(env, d2)
+        if ti.static(absorbs):
+            hi = ti.Vector([dims[0] - 1.0, dims[1] - 1.0, dims[2] - 1.0])
+            _t0, t_out = box_span(p1, d2, hi)
+            path = t_out * 0.5  # no back surface: half the way across the volume
+    if ti.static(absorbs):
+        inner = inner * ti.exp(-absorption * (path * voxel))
+    return r_in * refl1 + (1.0 - r_in) * inner
+
+
+@ti.func
+def glass_layer(env: ti.template(), d, p, n, rim, acc, trans):
+    """Front-to-back compositing of one thin glass wall crossed at p with normal n."""
+    if n.dot(d) > 0.0:
+        n = -n
+    c = ti.max(-n.dot(d), 1e-3)
+    r = schlick(c, GLASS_RATIO)
+    r = 2.0 * r / (1.0 + r)  # two interfaces of a thin pane
+    if rim:
+        r = ti.max(r, 0.55)
+    acc += trans * r * env_lookup(env, reflect(d, n))
+    keep = (1.0 - r) * ti.exp(-GLASS_ABSORB * GLASS_WALL / c)
+    trans = trans * keep * ti.Vector(GLASS_TINT)
+    return acc, trans
+
+
+@ti.func
+def container_hits(o, d, kind, cpos, cyaw, crad, cheight, csize):
+    """Up to three wall crossings (t, local point, normal, rim) of the container, unsorted."""
+    ts = ti.Vector([INF, INF, INF])
+    ns = ti.Matrix.zero(ti.f32, 3, 3)  # rows: normals (world)
+    rims = ti.Vector([0, 0, 0])
+    if kind == KIND_GLASS:
+        ol = o - cpos
+        a = d.x * d.x + d.z * d.z
+        b = 2.0 * (ol.x * d.x + ol.z * d.z)
+        c = ol.x * ol.x + ol.z * ol.z - crad * crad
+        disc = b * b - 4.0 * a * c
+        if a > 1e-12 and disc > 0.0:
+            sq = ti.sqrt(disc)
+            for s in ti.static(range(2)):
+                t = (-b + (2 * s - 1) * sq) / (2.0 * a)
+                y = ol.y + t * d.y
+                if t > 0.0 and 0.0 <= y <= cheight:
+                    q = ol + t * d
+                    ts[s] = t
+                    nv = ti.Vector([q.x, 0.0, q.z]) / crad
+                    for k in ti.static(range(3)):
+                        ns[s, k] = nv[k]
+                    rims[s] = ti.select(y > cheight - RIM, 1, 0)
+        if ti.abs(d.y) > 1e-9:
+            t = -ol.y / d.y
+            q = ol + t * d
+            if t > 0.0 and q.x * q.x + q.z * q.z <= crad * crad:
+                ts[2] = t
+                ns[2, 1] = -1.0
+                rims[2] = ti.select(q.x * q.x + q.z * q.z > (crad - RIM) * (crad - RIM), 1, 0)
+    elif kind == KIND_BOX:
+        cy = ti.cos(cyaw)
+        sy = ti.sin(cyaw)
+        rel = o - cpos
+        # world = R(yaw) local, R = [[c, 0, s], [0, 1, 0], [-s, 0, c]]
+        ol = ti.Vector([cy * rel.x - sy * rel.z, rel.y, sy * rel.x + cy * rel.z])
+        dl = safe_dir(ti.Vector([cy * d.x - sy * d.z, d.y, sy * d.x + cy * d.z]))
+        half = 0.5 * csize
+        inv = 1.0 / dl
+        ta = (-half - ol) * inv
+        tb = (half - ol) * inv
+        tn = ti.min(ta, tb)
+        tf = ti.max(ta, tb)
+        t_in = ti.max(ti.max(tn[0], tn[1]), tn[2])
+        t_out = ti.min(ti.min(tf[0], tf[1]), tf[2])
+        if t_in < t_out and t_out > 0.0:
+            for s in ti.static(range(2)):
+                t = t_in
+                if ti.static(s == 1):
+                    t = t_out
+                if t > 0.0:
+                    q = ol + t * dl
+                    # which face: the axis where q touches the box
+                    rel_q = ti.abs(q) / half
+                    ax = 0
+                    if rel_q[1] >= rel_q[0] and rel_q[1] >= rel_q[2]:
+                        ax = 1
+                    elif rel_q[2] >= rel_q[0] and rel_q[2] >= rel_q[1]:
+                        ax = 2
+                    if not (ax == 1 and q.y > 0.0):  # the box is open at the top
+                        nl = ti.Vector([0.0, 0.0, 0.0])
+                        for k in ti.static(range(3)):
+                            if k == ax:
+                                nl[k] = ti.select(q[k] > 0.0, 1.0, -1.0)
+                        ts[s] = t
+                        ns[s, 0] = cy * nl.x + sy * nl.z
+                        ns[s, 1] = nl.y
+                        ns[s, 2] = -sy * nl.x + cy * nl.z
+                        edge = 0
+                        for k in ti.static(range(3)):
+                            if k != ax and half[k] - ti.abs(q[k]) < RIM:
+                                edge = 1
+                        rims[s] = edge
+    return ts, ns, rims
+
+
+@ti.func
+def composite_container(env: ti.template(), o, d, behind, t_limit, kind, cpos,
+                        cyaw, crad, cheight, csize):
+    ts, ns, rims = container_hits(o, d, kind, cpos, cyaw, crad, cheight, csize)
+    acc = ti.Vector([0.0, 0.0, 0.0])
+    trans = ti.Vector([1.0, 1.0, 1.0])
+    last = -1.0
+    for _ in range(3):  # front to back: pick the nearest wall not yet composited
+        best = -1
+        tb = INF
+        for s in ti.static(range(3)):
+            if last < ts[s] < tb and ts[s] < t_limit:
+                tb = ts[s]
+                best = s
+        if best >= 0:
+            n = ti.Vector([0.0, 0.0, 0.0])
+            rim = 0
+            for s in ti.static(range(3)):
+                if s == best:
+                    n = ti.Vector([ns[s, 0], ns[s, 1], ns[s, 2]])
+                    rim = rims[s]
+            acc, trans = glass_layer(env, d, o + tb * d, n, rim, acc, trans)
+            last = tb
+    return acc + trans * behind
+
+
+@ti.kernel
+def bake_background(bg: ti.template(), env: ti.template(), w: ti.i32, h: ti.i32, fwd: ti.math.vec3,
+                    right: ti.math.vec3, up: ti.math.vec3, tan_half: ti.f32):
+    for y, x in ti.ndrange(h, w):
+        bg[y, x] = env_lookup(env, camera_ray(x, y, w, h, fwd, right, up, tan_half))
+
+
+@ti.kernel
+def trace(out: ti.types.ndarray(dtype=ti.u8, ndim=3), bg: ti.template(), env: ti.template(),
+          dens: ti.template(), grad: ti.template(), occ: ti.template(),
+          w: ti.i32, h: ti.i32, eye: ti.math.vec3, fwd: ti.math.vec3, right: ti.math.vec3,
+          up: ti.math.vec3, tan_half: ti.f32,
+          has_fluid: ti.i32, origin: ti.math.vec3, voxel: ti.f32, dims: ti.math.ivec3,
+          blocks: ti.math.ivec3, iso: ti.f32, step: ti.f32, nbisect: ti.i32, absorption: ti.math.vec3,
+          kind: ti.i32, cpos: ti.math.vec3, cyaw: ti.f32, crad: ti.f32, cheight: ti.f32,
+          csize: ti.math.vec3,
+          two_surface: ti.template(), absorbs: ti.template(), container: ti.template()):
+    for y, x in ti.ndrange(h, w):
+        d = safe_dir(camera_ray(x, y, w, h, fwd, right, up, tan_half))
+        col = bg[y, x]
+        t_water = INF  # metres
+        if has_fluid:
+            ov = (eye - origin) / voxel
+            hi = ti.Vector([dims[0] - 1.0, dims[1] - 1.0, dims[2] - 1.0])
+            t0, t1 = box_span(ov, d, hi)
+            if t0 < t1:
+                found, th = march(dens, occ, ov, d, t0, t1, dims, blocks, iso, step, nbisect, False)
+                if found:
+                    t_water = th * voxel
+                    col = shade_water(env, dens, grad, occ, ov, d, th, dims, blocks, iso, step, nbisect,
+                                      voxel, absorption, two_surface, absorbs)
+        if ti.static(container):
+            if kind != KIND_NONE:
+                col = composite_container(env, eye, d, col, t_water, kind, cpos, cyaw, crad, cheight, csize)
+        for c in ti.static(range(3)):
+            out[y, x, c] = ti.cast(ti.min(ti.max(col[c], 0.0), 1.0) * 255.0 + 0.5, ti.u8)

@@ -1,0 +1,145 @@
+"""The fluid's density volume (paper section 4.1), rebuilt every frame.
+
+Each particle adds the same precomputed stamp around its position: its weight goes to the 8
+voxels around it (fixed-point integers, so the sum is the same whatever order threads add in),
+then a separable Gaussian spreads it. The grid covers only the fluid's bounds plus the stamp's
+reach. A coarse grid of BLOCK^3-voxel blocks marks each block empty, mixed or full (its voxels all
+below / both sides of / all above the iso level) for the ray caster to skip.
+
+All grids are flat arrays, x slowest: index = (i * ny + j) * nz + k.
+"""
+
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import taichi as ti
+
+BLOCK = 4
+EMPTY, MIXED, FULL = 0, 1, 2
+FIXED_ONE = 32  # fixed-point unit of one particle's weight per axis (32^3 per particle in all)
+MAX_RADIUS = 64  # largest blur radius, in voxels
+
+
+@dataclass
+class GridPlan:
+    """Where this frame's grid lies and how the stamp looks on it."""
+
+    origin: np.ndarray  # (3,) float32, m: centre of voxel (0, 0, 0)
+    voxel: float  # m
+    dims: tuple[int, int, int]
+    blocks: tuple[int, int, int]
+    radius: int  # blur radius, voxels
+    weights: np.ndarray  # (2 * radius + 1,) float32, sums to 1
+    scale: float  # turns blurred fixed-point counts into density (interior ~ 1)
+
+
+def plan_grid(lo: np.ndarray, hi: np.ndarray, spacing: float, voxel_frac: float, sigma_frac: float,
+              max_grid: int) -> GridPlan:
+    """Grid for particles within [lo, hi]; voxels grow when the fluid would need more than max_grid."""
+    sigma = sigma_frac * spacing
+    voxel = voxel_frac * spacing
+    extent = float(np.max(hi - lo))
+    for _ in range(8):
+        radius = min(MAX_RADIUS, max(1, math.ceil(3.0 * sigma / voxel)))
+        margin = radius + 2  # stamp reach, the 8-voxel spread and one more for the gradient
+        need = math.ceil(extent / voxel) + 1 + 2 * margin
+        if need <= max_grid:
+            break
+        voxel = extent / max(1, max_grid - 1 - 2 * margin) * 1.02
+    margin = radius + 2
+    dims = tuple(int(min(max_grid, math.ceil(float(e) / voxel) + 1 + 2 * margin)) for e in (hi - lo))
+    origin = (lo - margin * voxel).astype(np.float32)
+    k = np.arange(-radius, radius + 1, dtype=np.float64)
+    w = np.exp(-0.5 * (k * voxel / sigma) ** 2)
+    w /= w.sum()
+    per_voxel = FIXED_ONE ** 3 * (voxel / spacing) ** 3  # fixed-point weight of fluid at rest per voxel
+    blocks = tuple(-(-d // BLOCK) for d in dims)
+    return GridPlan(origin, float(voxel), dims, blocks, radius, w.astype(np.float32), 1.0 / per_voxel)
+
+
+@ti.func
+def vidx(i, j, k, dims):
+    return (i * dims[1] + j) * dims[2] + k
+
+
+@ti.kernel
+def clear_counts(counts: ti.template(), total: ti.i32):
+    for i in range(total):
+        counts[i] = 0
+
+
+@ti.kernel
+def splat(pos: ti.types.ndarray(dtype=ti.f32, ndim=2), n: ti.i32, counts: ti.template(),
+          origin: ti.math.vec3, inv_voxel: ti.f32, dims: ti.math.ivec3):
+    for p in range(n):
+        q = (ti.Vector([pos[p, 0], pos[p, 1], pos[p, 2]]) - origin) * inv_voxel
+        base = ti.cast(ti.floor(q), ti.i32)
+        f = q - base
+        # Integer weights per axis that sum exactly to FIXED_ONE.
+        w1 = ti.cast(f * FIXED_ONE + 0.5, ti.i32)
+        w0 = FIXED_ONE - w1
+        for c in range(8):
+            o = ti.Vector([(c >> 2) & 1, (c >> 1) & 1, c & 1])
+            wx = ti.select(o[0] == 0, w0[0], w1[0])
+            wy = ti.select(o[1] == 0, w0[1], w1[1])
+            wz = ti.select(o[2] == 0, w0[2], w1[2])
+            v = base + o
+            if 0 <= v[0] < dims[0] and 0 <= v[1] < dims[1] and 0 <= v[2] < dims[2]:
+                ti.atomic_add(counts[vidx(v[0], v[1], v[2], dims)], wx * wy * wz)
+
+
+@ti.kernel
+def blur(src: ti.template(), dst: ti.template(), weights: ti.template(), radius: ti.i32,
+         dims: ti.math.ivec3, axis: ti.template(), scale: ti.f32):
+    """One pass of the separable stamp along `axis`; samples outside the grid count as 0."""
+    for i, j, k in ti.ndrange(dims[0], dims[1], dims[2]):
+        c = ti.Vector([i, j, k])
+        acc = 0.0
+        for r in range(-radius, radius + 1):
+            m = c[axis] + r
+            if 0 <= m < dims[axis]:
+                d = ti.Vector([c[0], c[1], c[2]])
+                d[axis] = m
+                acc += weights[r + radius] * ti.cast(src[vidx(d[0], d[1], d[2], dims)], ti.f32)
+        dst[vidx(i, j, k, dims)] = acc * scale
+
+
+@ti.kernel
+def gradient(dens: ti.template(), grad: ti.template(), dims: ti.math.ivec3):
+    """Central differences (one-sided at the border), per voxel."""
+    for i, j, k in ti.ndrange(dims[0], dims[1], dims[2]):
+        c = ti.Vector([i, j, k])
+        g = ti.Vector([0.0, 0.0, 0.0])
+        for a in ti.static(range(3)):
+            lo = ti.Vector([c[0], c[1], c[2]])
+            hi = ti.Vector([c[0], c[1], c[2]])
+            lo[a] = ti.max(c[a] - 1, 0)
+            hi[a] = ti.min(c[a] + 1, dims[a] - 1)
+            g[a] = (dens[vidx(hi[0], hi[1], hi[2], dims)] - dens[vidx(lo[0], lo[1], lo[2], dims)]) / ti.cast(
+                ti.max(hi[a] - lo[a], 1), ti.f32)
+        grad[vidx(i, j, k, dims)] = g
+
+
+@ti.kernel
+def classify_blocks(dens: ti.template(), occ: ti.template(), dims: ti.math.ivec3, blocks: ti.math.ivec3,
+                    iso: ti.f32):
+    """A block spans voxels BLOCK*b .. BLOCK*b + BLOCK (inclusive), which bounds the trilinear
+    field anywhere inside it, so skipping an EMPTY or FULL block never misses a surface."""
+    for bi, bj, bk in ti.ndrange(blocks[0], blocks[1], blocks[2]):
+        lo = 1e30
+        hi = -1e30
+        for a, b, c in ti.ndrange(BLOCK + 1, BLOCK + 1, BLOCK + 1):
+            i = ti.min(bi * BLOCK + a, dims[0] - 1)
+            j = ti.min(bj * BLOCK + b, dims[1] - 1)
+            k = ti.min(bk * BLOCK + c, dims[2] - 1)
+            v = dens[vidx(i, j, k, dims)]
+            lo = ti.min(lo, v)
+            hi = ti.max(hi, v)
+        s = MIXED
+        if hi < iso:
+            s = EMPTY
+        elif lo >= iso:
+            s = FULL
+        occ[(bi * blocks[1] + bj) * blocks[2] + bk] = ti.cast(s, ti.i8)
