@@ -1,15 +1,217 @@
-"""`waterdrop run`."""
+"""`waterdrop run`: the kiosk loop.
+
+Source: a camera (webcam:N), a video file or a landmark recording; `auto` (the default) takes the
+first camera when one opens, else the bundled recording. Output: a window where there is a
+display, else --out FILE.mp4 (both with --window --out). A file source replays deterministically
+(fixed slow-motion factor, every frame); --realtime plays it like a camera instead (wall-clock
+pacing, stale frames dropped, measured slow-motion factor).
+"""
 
 from __future__ import annotations
 
+import argparse
+import json
+import logging
+import logging.handlers
 import sys
+from pathlib import Path
+
+from app import scene as scenes
+from app import sinks, wiring
+from app.errors import UserError
+
+log = logging.getLogger("waterdrop")
 
 
 def register(sub) -> None:
-    p = sub.add_parser("run", help="run (not built yet)")
+    p = sub.add_parser("run", help="the kiosk loop (camera, video or recording -> water -> window/mp4)",
+                       description=__doc__, formatter_class=_Fmt)
+    add_common(p)
+    p.add_argument("--source", default="auto", help="webcam:N | FILE.mp4 | FILE.jsonl | auto (default)")
+    p.add_argument("--out", help="write the frames to FILE.mp4")
+    p.add_argument("--force", action="store_true", help="replace an existing --out file")
+    p.add_argument("--frames", type=_positive_int, help="stop after N frames")
+    p.add_argument("--window", dest="window", action="store_true", default=None,
+                   help="show a window (default: when there is a display and no --out)")
+    p.add_argument("--no-window", dest="window", action="store_false", help="never open a window")
+    p.add_argument("--fullscreen", action="store_true", help="window at screen size at (0, 0)")
+    p.add_argument("--window-size", type=_size, default=(960, 540), metavar="WxH")
+    p.add_argument("--realtime", action="store_true",
+                   help="play a file source like a camera (wall clock, drops, measured slow motion)")
+    p.add_argument("--log", metavar="FILE", help="also log to FILE (rotated at 5 MB, 3 kept)")
+    p.add_argument("--json", action="store_true", help="print a summary object on stdout at the end")
     p.set_defaults(func=_run)
 
 
+class _Fmt(argparse.RawDescriptionHelpFormatter):
+    pass
+
+
+def add_common(p) -> None:
+    p.add_argument("--scene", default=scenes.DEFAULT_SCENE,
+                   help=f"scene name or .toml path (bundled: {', '.join(scenes.available())})")
+    p.add_argument("--exact-scene", action="store_true",
+                   help="use the scene as named even without a GPU (no automatic CPU variant)")
+    p.add_argument("--slow-motion", type=_factor, default=None, metavar="F|auto",
+                   help="simulated seconds per source second (default: the scene's; files: 1)")
+    p.add_argument("--size", type=_size, default=None, metavar="WxH", help="render resolution")
+    p.add_argument("--no-hud", action="store_true", help="no overlay")
+    p.add_argument("--no-thread", action="store_true", help="track in the loop's thread")
+
+
+def _positive_int(s: str) -> int:
+    try:
+        v = int(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {s!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {v}")
+    return v
+
+
+def _size(s: str) -> tuple[int, int]:
+    try:
+        w, h = (int(x) for x in s.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT, e.g. 320x180, got {s!r}") from None
+    if not (16 <= w <= 7680 and 16 <= h <= 4320):
+        raise argparse.ArgumentTypeError(f"size {w}x{h} out of range")
+    return w, h
+
+
+def _factor(s: str):
+    if s == "auto":
+        return "auto"
+    try:
+        v = float(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1] or auto, got {s!r}") from None
+    if not 0.0 < v <= 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1] or auto, got {s!r}")
+    return v
+
+
+def setup_log_file(path: str | None) -> None:
+    if not path:
+        return
+    p = Path(path)
+    if not p.parent.is_dir():
+        raise UserError(f"--log {path}: folder {p.parent} does not exist")
+    try:
+        h = logging.handlers.RotatingFileHandler(p, maxBytes=5_000_000, backupCount=3)
+    except OSError as e:
+        raise UserError(f"--log {path}: {e.strerror}") from None
+    h.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
+    logging.getLogger().addHandler(h)
+
+
+def pacer_for(sc, args, live: bool, fps: float):
+    from app.pacing import Pacer
+
+    k = sc.kiosk
+    wanted = args.slow_motion if args.slow_motion is not None else ("auto" if k.slow_motion is None
+                                                                      else k.slow_motion)
+    if not live and not getattr(args, "realtime", False) and wanted == "auto":
+        wanted = 1.0  # a file replays the same way every time: no measured factor
+    fixed = None if wanted == "auto" else float(wanted)
+    return Pacer(fps=fps, fixed=fixed, min_factor=k.min_slow_motion)
+
+
 def _run(args) -> int:
-    print("waterdrop: run is not built yet", file=sys.stderr)
-    return 1
+    setup_log_file(args.log)
+    window = args.window
+    if window is None:
+        window = sinks.has_display() and not args.out
+    if window and not sinks.has_display():
+        raise UserError("--window: no display here (DISPLAY is not set); use --out FILE.mp4")
+    if not window and not args.out:
+        raise UserError("no display here; give --out FILE.mp4 (or run where there is a display)")
+    if args.out:
+        sinks.check_output_path(args.out, force=args.force)
+    scenes.load(args.scene)  # a bad scene fails before anything starts
+    spec = wiring.resolve_source(args.source)
+    src = wiring.open_source(spec)
+    live = bool(getattr(src, "is_live", False))
+    if args.realtime and live:
+        raise UserError("--realtime is for file sources; a camera is real time already")
+    tracker = wiring.make_tracker() if wiring.needs_tracker(spec) else None
+
+    sc = wiring.pick_scene(args.scene, exact=args.exact_scene)
+    parts = wiring.build_parts(sc, size=args.size)
+    k = sc.kiosk
+    from app.feed import Feed, RealtimeSource
+
+    first = [src]
+
+    def reopen():
+        if first:
+            return first.pop()
+        s = wiring.open_source(spec)
+        return RealtimeSource(s) if args.realtime else s
+
+    if args.realtime:
+        first[0] = RealtimeSource(src)
+    attract = None
+    if live and k.attract_recording is not None:
+        if k.attract_recording.is_file():
+            attract = lambda: wiring.open_source(str(k.attract_recording))  # noqa: E731
+        else:
+            log.warning("attract recording %s missing; attract mode off", k.attract_recording)
+    feed = Feed(reopen, tracker=tracker, live=live, retry=k.camera_retry, open_attract=attract,
+                attract_after=k.attract_after, threaded=not args.no_thread)
+    pacer = pacer_for(sc, args, live, feed.fps)
+    outs = []
+    if args.out:
+        outs.append(sinks.VideoSink(args.out, feed.fps, force=args.force))
+    if window:
+        outs.append(sinks.WindowSink(args.window_size, fullscreen=args.fullscreen))
+    sink = sinks.TeeSink(outs)
+    from app.loop import Kiosk
+
+    hud = None if (args.no_hud or not k.hud) else wiring.hud_function()
+    kiosk = Kiosk(fluid=parts.fluid, feed=feed, make_interaction=wiring.interaction_factory(sc),
+                  pacer=pacer, renderer=parts.renderer, sink=sink, hud=hud, hint=k.hint,
+                  pace_wall=window and not live and not args.realtime, keep_records=args.json)
+    log.info("running scene %s on %s (%s, %.0f fps), slow motion %s", sc.name, spec,
+             "live" if live else ("realtime" if args.realtime else "file"), feed.fps,
+             "auto" if pacer.fixed is None else f"x{pacer.fixed:g}")
+    try:
+        summary = kiosk.run(args.frames)
+    except (ValueError, OSError) as e:  # a recording or video that breaks mid-way
+        sink.abort()
+        raise UserError(str(e)) from None
+    except BaseException:
+        sink.abort()
+        raise
+    finally:
+        if tracker is not None:
+            tracker.close()
+    out = summary.as_dict()
+    out.update(scene=sc.name, source=spec, particles=parts.fluid.n,
+               backend=__import__("sim").backend.backend(),
+               startup_to_first_frame_s=summary.first_frame_age_s,
+               build_s={k2: round(v, 3) for k2, v in parts.build_s.items()})
+    st = parts.fluid.stats()
+    out["density_error_max"] = st.get("density_error_max")
+    out["accepted_density_error"] = sc.accepted_density_error
+    log.info("done: %d frames in %.1f s (%.1f fps), slow motion mean x%s, dropped %d, resets %d",
+             summary.frames, summary.wall_s, summary.fps, out["slow_motion_mean"], summary.dropped,
+             summary.resets)
+    if args.json:
+        if summary.records:
+            out["states"] = _state_runs(summary.records)
+        json.dump(out, sys.stdout)
+        sys.stdout.write("\n")
+    return 0
+
+
+def _state_runs(records) -> list[dict]:
+    """The state timeline as runs: [{"state", "from_t", "to_t", "frames"}]."""
+    runs: list[dict] = []
+    for r in records:
+        if runs and runs[-1]["state"] == r.state:
+            runs[-1]["to_t"] = round(r.t, 3)
+            runs[-1]["frames"] += 1
+        else:
+            runs.append({"state": r.state, "from_t": round(r.t, 3), "to_t": round(r.t, 3), "frames": 1})
+    return runs

@@ -234,3 +234,38 @@ class Feed:
                 break
         ff.hands = self._attract_hands
         ff.attract = True
+
+
+class RealtimeSource:
+    """A file source played like a camera: frame k is due k / fps seconds after the start on the
+    wall clock; the consumer waits for it, and when it is late it gets the newest due frame (the
+    older ones are skipped, as a camera that keeps only its newest frame would). For measuring the
+    live loop on recorded input; not deterministic."""
+
+    is_live = False
+
+    def __init__(self, src, *, clock: Callable[[], float] = time.monotonic,
+                 sleep: Callable[[float], None] = time.sleep) -> None:
+        self.src = src
+        self.fps = float(getattr(src, "fps", 30.0) or 30.0)
+        self.size = getattr(src, "size", None)
+        self._clock, self._sleep = clock, sleep
+        self.skipped = 0
+
+    def __iter__(self):
+        start = t_first = None
+        period = 1.0 / self.fps
+        for frame in self.src:
+            now = self._clock()
+            if start is None:
+                start, t_first = now, frame.t
+            due = start + (frame.t - t_first)
+            if now >= due + period:  # the next frame is due already: this one is stale
+                self.skipped += 1
+                continue
+            if due > now:
+                self._sleep(due - now)
+            yield frame
+
+    def close(self) -> None:
+        self.src.close()

@@ -42,6 +42,7 @@ class Summary:
     resets: int = 0
     reconnects: int = 0
     first_frame_s: float | None = None  # wall seconds from loop start to the first frame out
+    first_frame_age_s: float | None = None  # seconds from process start to the first frame out
     factors: list[float] = field(default_factory=list)
     records: list[FrameRecord] = field(default_factory=list)
 
@@ -62,13 +63,29 @@ class Summary:
         }
 
 
-def to_sim_control(ctrl, *, use_force: bool, bounds=None):
-    """gestures.Control -> sim.Control (target -> container position, force -> force)."""
+def process_age() -> float | None:
+    """Seconds since this process started (Linux /proc), for start-up time reports."""
+    import os
+
+    try:
+        with open("/proc/self/stat") as f:
+            start_ticks = int(f.read().rsplit(")", 1)[1].split()[19])
+        with open("/proc/uptime") as f:
+            uptime = float(f.read().split()[0])
+    except (OSError, ValueError, IndexError):
+        return None
+    return round(uptime - start_ticks / os.sysconf("SC_CLK_TCK"), 3)
+
+
+def to_sim_control(ctrl, *, use_force: bool, move_container: bool = True, bounds=None):
+    """gestures.Control -> sim.Control (target -> container position, force -> force).
+
+    A scene driven by force (physics.external_force) keeps its container still."""
     import sim
 
     if ctrl is None:
         return sim.Control()
-    target = getattr(ctrl, "target", None)
+    target = getattr(ctrl, "target", None) if move_container else None
     if target is not None and bounds is not None:
         lo, hi = bounds
         target = tuple(float(min(max(v, a), b)) for v, a, b in zip(target, lo, hi, strict=True))
@@ -133,6 +150,7 @@ class Kiosk:
         cfg = fluid.cfg
         self._use_force = bool(getattr(cfg, "external_force", False))
         self._bounds = container_bounds(cfg)
+        self._move_container = cfg.container.kind != "none" and not self._use_force
         self.summary = Summary()
         self.last_gesture: str | None = None
         self._state = "idle"
@@ -168,7 +186,7 @@ class Kiosk:
             self.last_gesture = events[-1]
             log.info("t=%.2f frame %d: %s -> %s", ff.t, ff.index, ", ".join(events), self._state)
         control = to_sim_control(getattr(out, "control", None), use_force=self._use_force,
-                                 bounds=self._bounds)
+                                 move_container=self._move_container, bounds=self._bounds)
         sim_dt = self.pacer.sim_interval(interval)
         ts = clock()
         try:
@@ -244,6 +262,7 @@ class Kiosk:
         s.factors.append(self.pacer.factor)
         if s.first_frame_s is None:
             s.first_frame_s = t_end - self._start
+            s.first_frame_age_s = process_age()
         if self._last_frame_end is not None:
             dt = t_end - self._last_frame_end
             if dt > 0:

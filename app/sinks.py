@@ -162,3 +162,24 @@ def screen_size() -> tuple[int, int] | None:
         if m:
             return int(m.group(1)), int(m.group(2))
     return None
+
+
+class TeeSink:
+    """Several sinks at once (a window and an mp4); commands from any of them count."""
+
+    def __init__(self, sinks: list) -> None:
+        self.sinks = sinks
+
+    def write(self, img: np.ndarray) -> list[str]:
+        cmds: list[str] = []
+        for s in self.sinks:
+            cmds.extend(s.write(img) or [])
+        return cmds
+
+    def close(self) -> None:
+        for s in self.sinks:
+            s.close()
+
+    def abort(self) -> None:
+        for s in self.sinks:
+            (getattr(s, "abort", None) or s.close)()
