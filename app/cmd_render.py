@@ -1,15 +1,134 @@
-"""`waterdrop render`."""
+"""`waterdrop render SOURCE --scene S --out FILE.mp4`: offline render of a recording or video.
+
+Every source frame becomes one output frame at the source's rate (a fixed slow-motion factor,
+1 unless --slow-motion says otherwise), so the same input gives the same video. A progress bar
+goes to stderr. A source that turns out truncated or malformed half way leaves no output file.
+"""
 
 from __future__ import annotations
 
+import json
 import sys
+import time
+from pathlib import Path
+
+from app import scene as scenes
+from app import sinks, wiring
+from app.cmd_run import _Fmt, _positive_int, add_common, pacer_for
+from app.errors import UserError
 
 
 def register(sub) -> None:
-    p = sub.add_parser("render", help="render (not built yet)")
-    p.set_defaults(func=_run)
+    p = sub.add_parser("render", help="offline render of a recording or video to an mp4",
+                       description=__doc__, formatter_class=_Fmt)
+    p.add_argument("source", help="FILE.jsonl (landmark recording) or a video file")
+    add_common(p)
+    p.add_argument("--out", required=True, help="the mp4 to write")
+    p.add_argument("--force", action="store_true", help="replace an existing --out file")
+    p.add_argument("--frames", type=_positive_int, help="only the first N frames")
+    p.add_argument("--json", action="store_true", help="print a summary object on stdout")
+    p.set_defaults(func=_run, realtime=False)
+
+
+def frame_count(spec: str) -> int | None:
+    """Frames in a recording (lines after the header) or a video (container metadata)."""
+    p = Path(spec)
+    if p.suffix.lower() == ".jsonl":
+        with open(p, "rb") as f:
+            return max(sum(1 for line in f if line.strip()) - 1, 0)
+    import cv2
+
+    cap = cv2.VideoCapture(str(p))
+    try:
+        n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
+    finally:
+        cap.release()
+    return n if n > 0 else None
+
+
+class Progress:
+    def __init__(self, total: int | None, stream=sys.stderr) -> None:
+        self.total, self.stream = total, stream
+        self.t0 = time.perf_counter()
+        self._last = -1.0
+
+    def __call__(self, done: int) -> None:
+        now = time.perf_counter()
+        if now - self._last < 0.2 and done != self.total:
+            return
+        self._last = now
+        rate = done / max(now - self.t0, 1e-9)
+        if self.total:
+            frac = min(done / self.total, 1.0)
+            bar = "#" * int(frac * 30)
+            eta = (self.total - done) / rate if rate > 0 else 0.0
+            msg = f"\rrender [{bar:<30}] {done}/{self.total} frames  {rate:4.1f} fps  eta {eta:4.0f} s"
+        else:
+            msg = f"\rrender {done} frames  {rate:4.1f} fps"
+        self.stream.write(msg)
+        self.stream.flush()
+
+    def end(self) -> None:
+        self.stream.write("\n")
+        self.stream.flush()
+
+
+class _Deferred:
+    """Passes frames to the video sink but leaves closing to the caller (so a bad source can
+    still abort the output)."""
+
+    def __init__(self, sink) -> None:
+        self.sink = sink
+
+    def write(self, img):
+        return self.sink.write(img)
+
+    def close(self) -> None:
+        pass
 
 
 def _run(args) -> int:
-    print("waterdrop: render is not built yet", file=sys.stderr)
-    return 1
+    sinks.check_output_path(args.out, force=args.force)
+    scenes.load(args.scene)
+    src = wiring.open_source(args.source)
+    if getattr(src, "is_live", False):
+        src.close()
+        raise UserError(f"{args.source}: render takes a recording or a video file, not a camera")
+    expected = frame_count(args.source)
+    total = min(expected, args.frames) if (expected and args.frames) else (args.frames or expected)
+    tracker = wiring.make_tracker() if wiring.needs_tracker(args.source) else None
+    sc = wiring.pick_scene(args.scene, exact=args.exact_scene)
+    parts = wiring.build_parts(sc, size=args.size)
+    from app.feed import Feed
+    from app.loop import Kiosk
+
+    feed = Feed(lambda: src, tracker=tracker, live=False, threaded=not args.no_thread)
+    video = sinks.VideoSink(args.out, feed.fps, force=args.force)
+    progress = Progress(total)
+    hud = None if (args.no_hud or not sc.kiosk.hud) else wiring.hud_function()
+    kiosk = Kiosk(fluid=parts.fluid, feed=feed, make_interaction=wiring.interaction_factory(sc),
+                  pacer=pacer_for(sc, args, False, feed.fps), renderer=parts.renderer,
+                  sink=_Deferred(video), hud=hud, hint=sc.kiosk.hint, keep_records=args.json,
+                  on_frame=progress)
+    try:
+        summary = kiosk.run(args.frames)
+        progress.end()
+        if expected and not args.frames and summary.frames < expected - 1:
+            raise UserError(f"{args.source}: ended after {summary.frames} of {expected} frames "
+                            "(truncated or corrupt); nothing written")
+    except (ValueError, OSError) as e:
+        video.abort()
+        raise UserError(str(e)) from None
+    except BaseException:
+        video.abort()
+        raise
+    finally:
+        if tracker is not None:
+            tracker.close()
+    video.close()
+    if args.json:
+        out = summary.as_dict()
+        out.update(scene=sc.name, source=args.source, out=str(video.path), particles=parts.fluid.n)
+        json.dump(out, sys.stdout)
+        sys.stdout.write("\n")
+    return 0

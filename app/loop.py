@@ -130,6 +130,7 @@ class Kiosk:
         pace_wall: bool = False,
         log_every: float = 5.0,
         keep_records: bool = True,
+        on_frame: Callable[[int], None] | None = None,
         clock: Callable[[], float] = time.perf_counter,
         sleep: Callable[[float], None] = time.sleep,
     ) -> None:
@@ -146,6 +147,7 @@ class Kiosk:
         self.pace_wall = pace_wall  # file source shown in a window: play at the file's rate
         self.log_every = log_every
         self.keep_records = keep_records
+        self.on_frame = on_frame
         self._clock, self._sleep = clock, sleep
         cfg = fluid.cfg
         self._use_force = bool(getattr(cfg, "external_force", False))
@@ -273,6 +275,8 @@ class Kiosk:
         if self.keep_records:
             s.records.append(FrameRecord(ff.index, ff.t, float(state.time), self._state, events, pos,
                                          self.pacer.factor, ff.attract, ms))
+        if self.on_frame is not None:
+            self.on_frame(s.frames)
         if t_end - self._last_log >= self.log_every:
             self._last_log = t_end
             st = self.fluid.stats()
