@@ -1,0 +1,136 @@
+"""Uniform-grid neighbour search (paper 3.3, after the CUDA "particles" sample).
+
+Cells have half the support radius h as edge. Each step: a cell id per particle, atomic counts,
+a prefix sum, a scatter that gives each particle its slot, and the particle arrays are reordered
+by cell. Cell ids run x fastest, so the cells of one row that meet [x - h, x + h] hold one
+contiguous run of sorted particles; rows whose y-z distance from the particle is h or more are
+skipped. That tests about 3 candidates per neighbour, against 6.4 for the 27 cells of edge h. The
+scan writes neighbour lists, which the later passes reuse.
+
+Deterministic mode scatters serially, so the order inside a cell (and with it every float sum)
+is the same on every run; otherwise the scatter is parallel with atomics (GPU).
+"""
+
+
+import math
+
+import taichi as ti
+
+
+@ti.data_oriented
+class NeighbourGrid:
+    def __init__(self, capacity: int, world_min, world_max, h: float, max_neighbours: int,
+                 deterministic: bool):
+        self.h = float(h)
+        self.cell_size = 0.5 * self.h
+        self.origin = ti.math.vec3(*world_min)
+        self.res = tuple(max(1, math.ceil((b - a) / self.cell_size))
+                         for a, b in zip(world_min, world_max, strict=True))
+        self.num_cells = self.res[0] * self.res[1] * self.res[2]
+        self.max_nb = int(max_neighbours)
+        self.deterministic = bool(deterministic)
+        self.cell = ti.field(ti.i32, shape=capacity)
+        self.slot = ti.field(ti.i32, shape=capacity)
+        self.count = ti.field(ti.i32, shape=self.num_cells)
+        self.start = ti.field(ti.i32, shape=self.num_cells + 1)
+        self.fill = ti.field(ti.i32, shape=self.num_cells)
+        self.nbr = ti.field(ti.i32, shape=(capacity, self.max_nb))
+        self.nnbr = ti.field(ti.i32, shape=capacity)
+        self.overflow = ti.field(ti.i32, shape=())
+
+    @ti.func
+    def cell_coord(self, p):
+        c = ti.cast(ti.floor((p - self.origin) / self.cell_size), ti.i32)
+        return ti.math.clamp(c, 0, ti.math.ivec3(self.res[0] - 1, self.res[1] - 1, self.res[2] - 1))
+
+    @ti.func
+    def cell_index(self, c):
+        return (c[2] * self.res[1] + c[1]) * self.res[0] + c[0]
+
+    @ti.kernel
+    def _count(self, x: ti.template(), n: ti.i32):
+        for c in range(self.num_cells):
+            self.count[c] = 0
+        for i in range(n):
+            ci = self.cell_index(self.cell_coord(x[i]))
+            self.cell[i] = ci
+            ti.atomic_add(self.count[ci], 1)
+
+    @ti.kernel
+    def _scan(self):
+        # A serial scan: a few thousand cells cost microseconds, and Taichi's parallel
+        # prefix sum does not run on the CPU backend.
+        ti.loop_config(serialize=True)
+        for _ in range(1):
+            total = 0
+            for c in range(self.num_cells):
+                self.start[c] = total
+                self.fill[c] = 0
+                total += self.count[c]
+            self.start[self.num_cells] = total
+
+    @ti.kernel
+    def _scatter_serial(self, n: ti.i32):
+        ti.loop_config(serialize=True)
+        for i in range(n):
+            c = self.cell[i]
+            self.slot[i] = self.start[c] + self.fill[c]
+            self.fill[c] += 1
+
+    @ti.kernel
+    def _scatter_atomic(self, n: ti.i32):
+        for i in range(n):
+            c = self.cell[i]
+            self.slot[i] = self.start[c] + ti.atomic_add(self.fill[c], 1)
+
+    def sort(self, x, n: int) -> None:
+        """Give each particle its slot in cell order (self.slot); `permute` applies it."""
+        self._count(x, n)
+        self._scan()
+        if self.deterministic:
+            self._scatter_serial(n)
+        else:
+            self._scatter_atomic(n)
+
+    @ti.kernel
+    def permute(self, src: ti.template(), tmp: ti.template(), n: ti.i32):
+        for i in range(n):
+            tmp[self.slot[i]] = src[i]
+        for i in range(n):
+            src[i] = tmp[i]
+
+    @ti.func
+    def gap(self, u: ti.f32, c: ti.i32) -> ti.f32:
+        """Distance along one axis from coordinate u (relative to the origin) to cell c."""
+        a = c * self.cell_size
+        return ti.max(0.0, ti.max(a - u, u - (a + self.cell_size)))
+
+    @ti.kernel
+    def find_neighbours(self, x: ti.template(), n: ti.i32):
+        """Neighbour lists (j != i, r < h) of the sorted particles."""
+        self.overflow[None] = 0
+        h2 = self.h * self.h
+        for i in range(n):
+            xi = x[i]
+            lo = self.cell_coord(xi - self.h)
+            hi = self.cell_coord(xi + self.h)
+            k = 0
+            lost = 0
+            for cz in range(lo[2], hi[2] + 1):
+                gz = self.gap(xi[2] - self.origin[2], cz)
+                for cy in range(lo[1], hi[1] + 1):
+                    gy = self.gap(xi[1] - self.origin[1], cy)
+                    if gy * gy + gz * gz < h2:
+                        row = (cz * self.res[1] + cy) * self.res[0]
+                        for j in range(self.start[row + lo[0]], self.start[row + hi[0] + 1]):
+                            if j != i:
+                                d = xi - x[j]
+                                if d.dot(d) < h2:
+                                    if k < self.max_nb:
+                                        self.nbr[i, k] = j
+                                        k += 1
+                                    else:
+                                        lost += 1
+            self.nnbr[i] = k
+            if lost > 0:
+                ti.atomic_add(self.overflow[None], lost)

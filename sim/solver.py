@@ -1,0 +1,359 @@
+"""One SPH time step in Taichi (paper section 3.3): grid -> density -> pressure -> viscosity ->
+surface tension -> integrate -> container collision.
+
+Terms a scene leaves out (viscosity, surface tension, XSPH, walls, external force) are removed
+at compile time with `ti.static`; physical constants are compile-time constants of the instance.
+"""
+
+
+import math
+
+import numpy as np
+import taichi as ti
+
+from sim import pressure, surface_tension, viscosity, walls, xsph
+from sim.config import PhysicsConfig
+from sim.grid import NeighbourGrid
+from sim.kernels import (
+    Coefficients,
+    half_lattice_density_sum,
+    lattice_density_sum,
+    lattice_gradient_factor,
+    poly6,
+    poly6_grad,
+    poly6_lap,
+    spiky_grad,
+    visc_lap,
+)
+
+vec3 = ti.math.vec3
+
+
+@ti.data_oriented
+class Solver:
+    def __init__(self, cfg: PhysicsConfig, capacity: int):
+        self.cfg = cfg
+        cap = max(1, capacity)
+        self.capacity = cap
+        h = cfg.h
+        co = Coefficients(h)
+        self.h = h
+        self.h2 = h * h
+        self.c_poly6 = co.poly6
+        self.c_poly6_grad = co.poly6_grad
+        self.c_poly6_lap = co.poly6_lap
+        self.c_spiky = co.spiky_grad / lattice_gradient_factor(cfg.spacing, h)
+        self.c_visc = co.visc_lap
+        self.rho0 = cfg.rest_density
+        self.mass = cfg.rest_density / lattice_density_sum(cfg.spacing, h)
+        self.self_density = self.mass * self.c_poly6 * h**6
+        # Wall share, scaled so the first layer of a resting lattice (half a spacing from the wall)
+        # has the rest density.
+        missing = 1.0 - self.mass * half_lattice_density_sum(cfg.spacing, h) / cfg.rest_density
+        self.wall_scale = max(0.0, missing / walls.wall_density_fraction_np(0.5 * cfg.spacing / h))
+        self.wall_margin = 0.05 * cfg.spacing
+        self.k = cfg.stiffness
+        self.tait_b = cfg.rest_density * cfg.stiffness / cfg.tait_gamma
+        self.gamma = cfg.tait_gamma
+        self.mu = cfg.viscosity
+        self.sigma = cfg.surface_tension
+        self.st_threshold = cfg.surface_threshold * cfg.rest_density / h
+        self.eps = cfg.xsph
+        self.gravity = vec3(*cfg.gravity)
+        self.use_visc = cfg.viscosity > 0.0
+        self.use_st = cfg.surface_tension > 0.0
+        self.use_xsph = cfg.xsph > 0.0
+        self.use_force = cfg.external_force
+        self.accurate = cfg.pressure == "accurate"
+        self.tait = cfg.eos == "tait"
+        self.clamp = cfg.clamp_negative_pressure
+        self.kind = cfg.container.kind
+        self.n_surfaces = {"glass": walls.GLASS_SURFACES, "box": walls.BOX_SURFACES, "none": 0}[self.kind]
+        self.radius = cfg.container.radius
+        self.half = vec3(*(0.5 * s for s in cfg.container.size))
+        self.friction = cfg.container.friction
+        self.world_lo = vec3(*cfg.world_min)
+        self.world_hi = vec3(*cfg.world_max)
+
+        self.x = ti.Vector.field(3, ti.f32, shape=cap)
+        self.v = ti.Vector.field(3, ti.f32, shape=cap)
+        self.ids = ti.field(ti.i32, shape=cap)
+        self.rho = ti.field(ti.f32, shape=cap)
+        self.p = ti.field(ti.f32, shape=cap)
+        self.tmp3 = ti.Vector.field(3, ti.f32, shape=cap)
+        self.tmpi = ti.field(ti.i32, shape=cap)
+        if self.use_st:
+            self.grad_rho = ti.Vector.field(3, ti.f32, shape=cap)
+            self.kappa = ti.field(ti.f32, shape=cap)
+            self.kappa_bar = ti.field(ti.f32, shape=cap)
+        if self.use_xsph:
+            self.v_new = ti.Vector.field(3, ti.f32, shape=cap)
+        # container pose at the start and the end of the substep, and the control inputs
+        self.c_pos = ti.Vector.field(3, ti.f32, shape=2)
+        self.c_yaw = ti.field(ti.f32, shape=2)
+        self.c_vel = ti.Vector.field(3, ti.f32, shape=())
+        self.c_omega = ti.field(ti.f32, shape=())
+        self.force = ti.Vector.field(3, ti.f32, shape=())
+        self.radial = ti.Vector.field(3, ti.f32, shape=())
+        self.radial_ks = ti.field(ti.f32, shape=2)  # strength, radius
+        # reductions: max |v|^2, max |a|^2, max rho, sum of compression, non-finite count, outside count
+        self.red_f = ti.field(ti.f32, shape=4)
+        self.red_i = ti.field(ti.i32, shape=2)
+        self.grid = NeighbourGrid(cap, cfg.world_min, cfg.world_max, h, cfg.max_neighbours,
+                                  cfg.deterministic)
+
+    # --- particle order ------------------------------------------------------------------------
+
+    def sort(self, n: int) -> None:
+        self.grid.sort(self.x, n)
+        self.grid.permute(self.x, self.tmp3, n)
+        self.grid.permute(self.v, self.tmp3, n)
+        self.grid.permute(self.ids, self.tmpi, n)
+        self.grid.find_neighbours(self.x, n)
+
+    # --- container geometry ---------------------------------------------------------------------
+
+    @ti.func
+    def surface(self, k: ti.i32, xw, t: ti.i32):
+        """Wall k seen from world point xw with the container pose t (0 start, 1 end of substep):
+        (distance inside, inward normal in world frame)."""
+        c = ti.cos(self.c_yaw[t])
+        s = ti.sin(self.c_yaw[t])
+        local = walls.rotate_y(xw - self.c_pos[t], c, -s)
+        d = 0.0
+        nrm = vec3(0.0)
+        if ti.static(self.kind == "glass"):
+            d, nrm = walls.glass_surface(k, local, self.radius)
+        else:
+            d, nrm = walls.box_surface(k, local, self.half)
+        return d, walls.rotate_y(nrm, c, s)
+
+    @ti.func
+    def wall_share(self, dist: ti.f32) -> ti.f32:
+        return self.wall_scale * walls.wall_density_fraction(dist / self.h)
+
+    @ti.func
+    def fluid_share(self, xw) -> ti.f32:
+        """Part of the kernel around xw not cut off by walls. Walls meeting at an edge or a corner
+        overlap behind it; the product of the single-wall shares counts that overlap once."""
+        share = 1.0
+        for s in range(self.n_surfaces):
+            dist, _nrm = self.surface(s, xw, 0)
+            if dist < self.h:
+                share *= 1.0 - self.wall_share(dist)
+        return share
+
+    @ti.func
+    def wall_velocity(self, xw):
+        r = xw - self.c_pos[1]
+        w = self.c_omega[None]
+        return self.c_vel[None] + vec3(w * r[2], 0.0, -w * r[0])
+
+    # --- passes ---------------------------------------------------------------------------------
+
+    @ti.kernel
+    def density(self, n: ti.i32):
+        for i in range(n):
+            xi = self.x[i]
+            r = self.self_density
+            for k in range(self.grid.nnbr[i]):
+                d = xi - self.x[self.grid.nbr[i, k]]
+                r += self.mass * poly6(d.dot(d), self.h2, self.c_poly6)
+            if ti.static(self.n_surfaces > 0):
+                r += self.rho0 * (1.0 - self.fluid_share(xi))
+            self.rho[i] = r
+            p = 0.0
+            if ti.static(self.tait):
+                p = pressure.eos_tait(r, self.rho0, self.tait_b, self.gamma)
+            else:
+                p = pressure.eos_linear(r, self.rho0, self.k)
+            if ti.static(self.clamp):
+                p = ti.max(p, 0.0)
+            self.p[i] = p
+
+    @ti.kernel
+    def curvature(self, n: ti.i32):
+        for i in range(n):
+            xi = self.x[i]
+            g = vec3(0.0)
+            lap = self.mass * poly6_lap(0.0, self.h2, self.c_poly6_lap)
+            for k in range(self.grid.nnbr[i]):
+                d = xi - self.x[self.grid.nbr[i, k]]
+                r2 = d.dot(d)
+                g += self.mass * poly6_grad(d, r2, self.h2, self.c_poly6_grad)
+                lap += self.mass * poly6_lap(r2, self.h2, self.c_poly6_lap)
+            self.grad_rho[i] = g
+            self.kappa[i] = surface_tension.curvature(lap, g, self.st_threshold)
+        for i in range(n):
+            xi = self.x[i]
+            ki = self.kappa[i]
+            kb = surface_tension.smooth_pair(self.mass, ki, ki, self.rho[i], self.self_density / self.mass)
+            for k in range(self.grid.nnbr[i]):
+                j = self.grid.nbr[i, k]
+                d = xi - self.x[j]
+                kb += surface_tension.smooth_pair(self.mass, ki, self.kappa[j], self.rho[j],
+                                                  poly6(d.dot(d), self.h2, self.c_poly6))
+            self.kappa_bar[i] = kb
+
+    @ti.kernel
+    def forces(self, n: ti.i32, dt: ti.f32):
+        """Accelerations; updates velocities (symplectic Euler)."""
+        for i in range(n):
+            xi = self.x[i]
+            vi = self.v[i]
+            rhoi = self.rho[i]
+            pi = self.p[i]
+            a = self.gravity
+            for k in range(self.grid.nnbr[i]):
+                j = self.grid.nbr[i, k]
+                d = xi - self.x[j]
+                r2 = d.dot(d)
+                gw = spiky_grad(d, r2, self.h, self.c_spiky)
+                if ti.static(self.accurate):
+                    a += pressure.accurate_pair(self.mass, pi, rhoi, self.p[j], self.rho[j], gw)
+                else:
+                    a += pressure.general_pair(self.mass, pi, rhoi, self.p[j], self.rho[j], gw)
+                if ti.static(self.use_visc):
+                    a += viscosity.pair(self.mu, self.mass, vi, self.v[j], rhoi, self.rho[j],
+                                        visc_lap(r2, self.h, self.c_visc))
+            if ti.static(self.n_surfaces > 0):
+                share = self.fluid_share(xi)
+                for s in range(self.n_surfaces):
+                    dist, nrm = self.surface(s, xi, 0)
+                    if dist < self.h:
+                        # the other walls' part of the kernel is not fluid either
+                        others = share / (1.0 - self.wall_share(dist))
+                        gm = others * self.wall_scale * walls.wall_gradient(dist / self.h, self.h)
+                        if ti.static(self.accurate):
+                            a += pressure.accurate_wall(pi, rhoi, self.rho0, gm, nrm)
+                        else:
+                            a += pressure.general_wall(pi, rhoi, self.rho0, gm, nrm)
+            if ti.static(self.use_st):
+                a += surface_tension.acceleration(self.sigma, self.kappa_bar[i], self.grad_rho[i], rhoi,
+                                                  self.rho0, self.st_threshold)
+            if ti.static(self.use_force):
+                a += self.force[None]
+                rr = xi - self.radial[None]
+                rl = rr.norm()
+                rad = self.radial_ks[1]
+                if rad > 0.0 and rl < rad and rl > 1e-9:
+                    a += self.radial_ks[0] * (1.0 - rl / rad) / rl * rr
+            self.tmp3[i] = a
+            self.v[i] = vi + dt * a
+
+    @ti.kernel
+    def smooth_velocity(self, n: ti.i32):
+        for i in range(n):
+            xi = self.x[i]
+            vi = self.v[i]
+            rhoi = self.rho[i]
+            dv = vec3(0.0)
+            for k in range(self.grid.nnbr[i]):
+                j = self.grid.nbr[i, k]
+                d = xi - self.x[j]
+                dv += xsph.pair(self.mass, vi, self.v[j], rhoi, self.rho[j],
+                                poly6(d.dot(d), self.h2, self.c_poly6))
+            self.v_new[i] = vi + self.eps * dv
+        for i in range(n):
+            self.v[i] = self.v_new[i]
+
+    @ti.kernel
+    def integrate(self, n: ti.i32, dt: ti.f32):
+        """Positions, then collision with the container (at its end-of-substep pose) and the world."""
+        for i in range(n):
+            v = self.v[i]
+            x = self.x[i] + dt * v
+            if ti.static(self.n_surfaces > 0):
+                for s in range(self.n_surfaces):
+                    dist, nrm = self.surface(s, x, 1)
+                    if dist < self.wall_margin:
+                        x += (self.wall_margin - dist) * nrm
+                        v = self.collide(v, self.wall_velocity(x), nrm)
+            for axis in ti.static(range(3)):
+                lo = self.world_lo[axis] + self.wall_margin
+                hi = self.world_hi[axis] - self.wall_margin
+                if x[axis] < lo:
+                    x[axis] = lo
+                    v[axis] = ti.max(v[axis], 0.0)
+                elif x[axis] > hi:
+                    x[axis] = hi
+                    v[axis] = ti.min(v[axis], 0.0)
+            self.x[i] = x
+            self.v[i] = v
+
+    @ti.func
+    def collide(self, v, vw, nrm):
+        rel = v - vw
+        vn = rel.dot(nrm)
+        if vn < 0.0:
+            rel -= vn * nrm
+            vn = 0.0
+        tang = rel - vn * nrm
+        return vw + vn * nrm + (1.0 - self.friction) * tang
+
+    @ti.kernel
+    def reduce(self, n: ti.i32):
+        for k in range(4):
+            self.red_f[k] = 0.0
+        for k in range(2):
+            self.red_i[k] = 0
+        for i in range(n):
+            v = self.v[i]
+            a = self.tmp3[i]
+            x = self.x[i]
+            v2 = v.dot(v)
+            a2 = a.dot(a)
+            bad = 0
+            if not (v2 == v2 and v2 < 1e30 and a2 == a2 and x.dot(x) == x.dot(x)):
+                bad = 1
+            if bad == 1:
+                ti.atomic_add(self.red_i[0], 1)
+            else:
+                ti.atomic_max(self.red_f[0], v2)
+                ti.atomic_max(self.red_f[1], a2)
+                ti.atomic_max(self.red_f[2], self.rho[i])
+            out = 0
+            for axis in ti.static(range(3)):
+                if x[axis] < self.world_lo[axis] or x[axis] > self.world_hi[axis]:
+                    out = 1
+            if ti.static(self.n_surfaces > 0):
+                for s in range(self.n_surfaces):
+                    dist, _nrm = self.surface(s, x, 1)
+                    if dist < -0.5 * self.h:
+                        out = 1
+            if out == 1:
+                ti.atomic_add(self.red_i[1], 1)
+
+    # --- host side ------------------------------------------------------------------------------
+
+    def set_container(self, pos0, yaw0: float, pos1, yaw1: float, dt: float) -> None:
+        self.c_pos[0] = pos0
+        self.c_pos[1] = pos1
+        self.c_yaw[0] = yaw0
+        self.c_yaw[1] = yaw1
+        if dt > 0:
+            self.c_vel[None] = [(b - a) / dt for a, b in zip(pos0, pos1, strict=True)]
+            self.c_omega[None] = (yaw1 - yaw0) / dt
+        else:
+            self.c_vel[None] = [0.0, 0.0, 0.0]
+            self.c_omega[None] = 0.0
+
+    def set_force(self, force, center, strength: float, radius: float) -> None:
+        self.force[None] = list(force)
+        self.radial[None] = list(center) if center is not None else [0.0, 0.0, 0.0]
+        self.radial_ks[0] = float(strength) if center is not None else 0.0
+        self.radial_ks[1] = float(radius) if center is not None else 0.0
+
+    def load(self, positions: np.ndarray, velocities: np.ndarray) -> None:
+        n = len(positions)
+        x = np.zeros((self.capacity, 3), np.float32)
+        v = np.zeros((self.capacity, 3), np.float32)
+        x[:n] = positions
+        v[:n] = velocities
+        self.x.from_numpy(x)
+        self.v.from_numpy(v)
+        self.ids.from_numpy(np.arange(self.capacity, dtype=np.int32))
+        self.tmp3.from_numpy(np.zeros((self.capacity, 3), np.float32))
+
+    def sound_speed(self) -> float:
+        return math.sqrt(self.k)
