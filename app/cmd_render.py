@@ -90,7 +90,7 @@ class _Deferred:
 def _run(args) -> int:
     sinks.check_output_path(args.out, force=args.force)
     scenes.load(args.scene)
-    src = wiring.open_source(args.source)
+    src = wiring.open_source(args.source, check=True)
     if getattr(src, "is_live", False):
         src.close()
         raise UserError(f"{args.source}: render takes a recording or a video file, not a camera")

@@ -40,6 +40,8 @@ def register(sub) -> None:
                    help="play a file source like a camera (wall clock, drops, measured slow motion)")
     p.add_argument("--log", metavar="FILE", help="also log to FILE (rotated at 5 MB, 3 kept)")
     p.add_argument("--json", action="store_true", help="print a summary object on stdout at the end")
+    p.add_argument("--save-state", metavar="FILE.npz",
+                   help="write the final fluid state (positions, velocities, time, container) to FILE")
     p.set_defaults(func=_run)
 
 
@@ -128,9 +130,11 @@ def _run(args) -> int:
         raise UserError("no display here; give --out FILE.mp4 (or run where there is a display)")
     if args.out:
         sinks.check_output_path(args.out, force=args.force)
+    if args.save_state:
+        sinks.check_output_path(args.save_state, force=True, suffixes=(".npz",))
     scenes.load(args.scene)  # a bad scene fails before anything starts
     spec = wiring.resolve_source(args.source)
-    src = wiring.open_source(spec)
+    src = wiring.open_source(spec, check=True)
     live = bool(getattr(src, "is_live", False))
     if args.realtime and live:
         raise UserError("--realtime is for file sources; a camera is real time already")
@@ -191,6 +195,8 @@ def _run(args) -> int:
                backend=__import__("sim").backend.backend(),
                startup_to_first_frame_s=summary.first_frame_age_s,
                build_s={k2: round(v, 3) for k2, v in parts.build_s.items()})
+    if args.save_state:
+        save_state(parts.fluid.state(), args.save_state)
     st = parts.fluid.stats()
     out["density_error_max"] = st.get("density_error_max")
     out["accepted_density_error"] = sc.accepted_density_error
@@ -200,18 +206,36 @@ def _run(args) -> int:
     if args.json:
         if summary.records:
             out["states"] = _state_runs(summary.records)
+            out["events"] = [{"t": round(r.t, 4), "frame": r.index, "gesture": g, "state": r.state}
+                             for r in summary.records for g in r.events]
         json.dump(out, sys.stdout)
         sys.stdout.write("\n")
     return 0
 
 
+def save_state(state, path: str) -> None:
+    import numpy as np
+
+    c = state.container or {}
+    tmp = Path(path).with_name(f".{Path(path).stem}.partial.npz")
+    np.savez(tmp, positions=state.positions, velocities=state.velocities, densities=state.densities,
+             time=np.float64(state.time), container_position=np.asarray(c.get("position", (0, 0, 0)), float))
+    tmp.replace(path)
+
+
 def _state_runs(records) -> list[dict]:
-    """The state timeline as runs: [{"state", "from_t", "to_t", "frames"}]."""
+    """The state timeline as runs: [{"state", "from_t", "to_t", "frames", "container_travel"}]
+    (container_travel: the farthest the container got from where it was when the run began, m)."""
     runs: list[dict] = []
     for r in records:
         if runs and runs[-1]["state"] == r.state:
             runs[-1]["to_t"] = round(r.t, 3)
             runs[-1]["frames"] += 1
         else:
-            runs.append({"state": r.state, "from_t": round(r.t, 3), "to_t": round(r.t, 3), "frames": 1})
+            runs.append({"state": r.state, "from_t": round(r.t, 3), "to_t": round(r.t, 3), "frames": 1,
+                         "container_start": r.container, "container_travel": 0.0})
+        if r.container is not None and runs[-1]["container_start"] is not None:
+            c0 = runs[-1]["container_start"]
+            d = sum((a - b) ** 2 for a, b in zip(r.container, c0, strict=True)) ** 0.5
+            runs[-1]["container_travel"] = round(max(runs[-1]["container_travel"], d), 5)
     return runs

@@ -32,14 +32,53 @@ def bundled_recording() -> Path | None:
     return found[0] if found else None
 
 
-def open_source(spec: str):
-    """gestures.sources.open_source with its errors turned into one clear line."""
+def open_source(spec: str, *, check: bool = False):
+    """gestures.sources.open_source with its errors turned into one clear line.
+
+    check: read a file source through once first (a recording's every line; a video's every
+    frame, against the frame count in its header), so a malformed or truncated file fails now,
+    before anything is built, not half way through a run.
+    """
     from gestures.sources import open_source as _open
 
     try:
+        if check and not spec.startswith("webcam:"):
+            check_file_source(spec)
         return _open(spec)
     except (ValueError, OSError) as e:
         raise UserError(str(e) or f"cannot open source {spec}") from None
+
+
+def check_file_source(spec: str) -> int:
+    """Frames in a recording or video, reading it all; raises ValueError/OSError when it is broken."""
+    p = Path(spec)
+    if p.suffix.lower() == ".jsonl":
+        from gestures.recording import read_recording
+
+        _, frames = read_recording(p)
+        if not frames:
+            raise ValueError(f"recording {spec} has no frames")
+        return len(frames)
+    if not p.is_file():
+        raise FileNotFoundError(f"source {spec} not found")
+    import cv2
+
+    cap = cv2.VideoCapture(str(p))
+    try:
+        if not cap.isOpened():
+            raise ValueError(f"cannot open video {spec} (not a video, or an unsupported codec)")
+        declared = int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
+        n = 0
+        while cap.grab():
+            n += 1
+    finally:
+        cap.release()
+    if n == 0:
+        raise ValueError(f"video {spec} has no readable frames (corrupt or empty)")
+    # Containers that store a frame count (mp4, avi, mkv) and decode fewer frames are cut short.
+    if declared > 0 and p.suffix.lower() != ".gif" and n < declared - 1:
+        raise ValueError(f"video {spec} is truncated or corrupt: {n} of {declared} frames readable")
+    return n
 
 
 def resolve_source(spec: str) -> str:
