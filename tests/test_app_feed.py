@@ -1,0 +1,174 @@
+"""The loop's feed: a live camera that fails is retried every second and resumes; attract mode
+starts after a quiet spell and stops when a visitor shows a hand. No Taichi, no MediaPipe: the
+camera is a stand-in that fails on cue, the clock a counter."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app.feed import Feed, RealtimeSource
+from gestures.types import Frame, HandObservation
+
+
+class Clock:
+    def __init__(self) -> None:
+        self.t = 100.0
+
+    def __call__(self) -> float:
+        return self.t
+
+    def sleep(self, s: float) -> None:
+        self.t += max(s, 0.0)
+
+
+class Camera:
+    """Frames at 30 fps on the shared clock; raises OSError after `fail_after` frames."""
+
+    is_live = True
+    fps = 30.0
+    size = (64, 48)
+
+    def __init__(self, clock: Clock, fail_after: int | None = None, hands=None) -> None:
+        self.clock, self.fail_after, self.hands = clock, fail_after, hands
+        self.closed = False
+
+    def __iter__(self):
+        i = 0
+        while True:
+            if self.fail_after is not None and i >= self.fail_after:
+                raise OSError("camera unplugged")
+            self.clock.sleep(1 / 30)
+            yield Frame(index=i, t=self.clock(), image=np.zeros((48, 64, 3), np.uint8),
+                        hands=list(self.hands(i)) if self.hands else [])
+            i += 1
+
+    def close(self) -> None:
+        self.closed = True
+
+
+def _hand(x: float = 0.5) -> HandObservation:
+    lm = np.zeros((21, 3))
+    lm[:, 0] = x + np.linspace(-0.05, 0.05, 21)
+    lm[:, 1] = 0.5 + np.linspace(0.0, 0.1, 21)
+    return HandObservation(lm, None, (640, 480))
+
+
+class Recording:
+    is_live = False
+    fps = 30.0
+
+    def __init__(self, n: int = 10) -> None:
+        self.n = n
+
+    def __iter__(self):
+        for i in range(self.n):
+            yield Frame(index=i, t=i / 30, image=None, hands=[_hand(0.3 + 0.02 * i)])
+
+    def close(self) -> None:
+        pass
+
+
+@pytest.mark.parametrize("threaded", [False, True])
+def test_camera_loss_keeps_frames_coming_and_recovers(threaded):
+    clock = Clock()
+    opened: list[Camera] = []
+    tries = {"n": 0}
+
+    def open_camera():
+        tries["n"] += 1
+        if tries["n"] == 1:
+            cam = Camera(clock, fail_after=5)
+        elif tries["n"] in (2, 3):
+            raise OSError("cannot open camera 0")
+        else:
+            cam = Camera(clock)
+        opened.append(cam)
+        return cam
+
+    feed = Feed(open_camera, live=True, retry=1.0, threaded=threaded, clock=clock, sleep=clock.sleep)
+    frames = [feed.next() for _ in range(200)]
+    feed.close()
+    assert all(f is not None for f in frames)  # never ends: a kiosk does not exit on camera loss
+    lost = [f for f in frames if f.notice]
+    real = [f for f in frames if f.index >= 0]
+    assert len(real) > 5 + 90  # the first 5 frames, then the second camera's frames
+    assert lost and all("camera lost" in f.notice for f in lost)
+    # Retries one second apart: open #2 at +1 s, #3 at +2 s, #4 (works) at +3 s -> ~90 lost frames.
+    assert tries["n"] == 4
+    assert 80 <= len(lost) <= 95
+    assert feed.reconnects == 1
+    assert opened[0].closed
+    # Lost frames are paced at the nominal rate on the clock (no busy loop).
+    ts = [f.t for f in lost]
+    assert np.allclose(np.diff(ts), 1 / 30, atol=1e-6)
+    # After recovery the frames come from the camera again, in order.
+    after = real[5:]
+    assert [f.index for f in after[:5]] == [0, 1, 2, 3, 4]
+
+
+def test_a_file_source_that_breaks_is_an_error_not_a_reconnect():
+    clock = Clock()
+    feed = Feed(lambda: Camera(clock, fail_after=3), live=False, threaded=False, clock=clock,
+                sleep=clock.sleep)
+    for _ in range(3):
+        assert feed.next() is not None
+    with pytest.raises(OSError):
+        feed.next()
+
+
+def test_file_source_end_ends_the_feed():
+    feed = Feed(lambda: Recording(4), threaded=True)
+    got = []
+    while (f := feed.next()) is not None:
+        got.append(f)
+    feed.close()
+    assert [f.index for f in got] == [0, 1, 2, 3]
+    assert all(len(f.hands) == 1 for f in got)
+
+
+def test_attract_mode_after_quiet_spell_and_visitor_takes_over():
+    clock = Clock()
+    visitor_from = 30 * 25  # a hand appears 25 s in
+
+    def hands(i):
+        return [_hand(0.6)] if i >= visitor_from else []
+
+    feed = Feed(lambda: Camera(clock, hands=hands), live=True, threaded=False, clock=clock,
+                sleep=clock.sleep, open_attract=lambda: Recording(30), attract_after=20.0)
+    frames = [feed.next() for _ in range(30 * 27)]
+    feed.close()
+    attract = [i for i, f in enumerate(frames) if f.attract]
+    assert attract, "attract mode never started"
+    assert attract[0] == pytest.approx(30 * 20, abs=2)  # after 20 s without a hand
+    assert attract[-1] < visitor_from  # the visitor's first hand ends it
+    assert frames[attract[0]].restart and frames[visitor_from].restart
+    assert all(frames[i].hands for i in attract)  # the recording's hands drive the scene
+    # The 30-frame recording loops: restarts every ~1 s while attract mode lasts.
+    restarts = [i for i in attract if frames[i].restart]
+    assert len(restarts) >= 4
+    assert not frames[visitor_from].attract and frames[visitor_from].hands
+
+
+def test_broken_attract_recording_turns_attract_off_without_stopping():
+    clock = Clock()
+
+    def bad():
+        raise ValueError("demo.jsonl: line 3: not JSON")
+
+    feed = Feed(lambda: Camera(clock), live=True, threaded=False, clock=clock, sleep=clock.sleep,
+                open_attract=bad, attract_after=1.0)
+    frames = [feed.next() for _ in range(90)]
+    assert all(f is not None and not f.attract for f in frames)
+
+
+def test_realtime_source_skips_stale_frames():
+    clock = Clock()
+    src = RealtimeSource(Recording(30), clock=clock, sleep=clock.sleep)
+    got = []
+    for f in src:
+        got.append(f.index)
+        clock.sleep(2.5 / 30)  # the consumer takes 2.5 frame periods per frame
+    assert got[0] == 0 and got[-1] >= 27
+    assert src.skipped > 10
+    assert len(got) + src.skipped == 30
