@@ -1,0 +1,56 @@
+"""Every gesture threshold in one place. Lengths are in palm widths (see HandObservation.palm_width),
+times in seconds, so nothing depends on the camera's resolution or the visitor's distance.
+
+The values were tuned on the shared footage (derived wave/push clips, composited clips built from
+real stills, and the ASL signer clips as negatives); `python -m app gestures --report` measures them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class GestureConfig:
+    # One Euro filter on palm centre (speed in palm widths/s) and on log(palm width) (speed in 1/s).
+    filter_min_cutoff: float = 2.0
+    filter_beta: float = 0.3
+    filter_d_cutoff: float = 1.0
+    # A gap in tracking longer than this restarts the classifiers (filters and histories).
+    max_gap_s: float = 0.3
+    # Wave: >= wave_min_reversals direction reversals of x within wave_window_s, each swing between
+    # turning points >= wave_min_swing, half-periods matching wave_min_hz..wave_max_hz, mostly
+    # horizontal, mostly an open hand. One event per waving episode; the episode ends when no
+    # reversal comes for wave_end_s.
+    wave_window_s: float = 2.0
+    wave_min_reversals: int = 3
+    wave_min_swing: float = 0.5
+    wave_min_hz: float = 0.7
+    wave_max_hz: float = 3.0
+    wave_max_vertical_ratio: float = 0.8
+    wave_min_open_fraction: float = 0.6
+    wave_end_s: float = 1.0
+    # Push: palm width grows by >= push_min_growth within push_window_s while the palm centre moves
+    # <= push_max_lateral (in the starting palm width) and the hand is open. The first push_settle_s
+    # after the hand is found (or found again after a gap > reacquire_gap_s) is ignored: the first
+    # landmarks of a fresh detection come out up to ~25 % small. After a push the
+    # detector re-arms only when the hand has been slow (size change < push_rearm_rate per second,
+    # centre speed < push_rearm_speed) for push_rearm_s.
+    push_window_s: float = 0.6
+    push_min_growth: float = 1.3
+    push_max_lateral: float = 0.8
+    push_min_open_fraction: float = 0.6
+    push_settle_s: float = 0.25
+    push_min_track_s: float = 0.3
+    reacquire_gap_s: float = 0.1
+    push_rearm_rate: float = 0.25
+    push_rearm_speed: float = 1.5
+    push_rearm_s: float = 0.3
+    # Interaction: hand lost this long ends an engagement; RELEASED shows for released_hold_s.
+    lost_timeout_s: float = 1.5
+    released_hold_s: float = 0.5
+    # Same hand from frame to frame when the palm centre moved less than this (palm widths).
+    same_hand_dist: float = 2.0
+
+
+DEFAULT = GestureConfig()

@@ -1,0 +1,225 @@
+"""The interaction state machine (paper, section 5.3) and the hand -> container mapping.
+
+IDLE --wave--> ENGAGED (the container follows the palm) --push--> RELEASED --(hold)--> IDLE.
+Losing the hand for longer than lost_timeout_s also ends an engagement. Numpy only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from gestures.classifiers import GestureClassifier
+from gestures.config import DEFAULT, GestureConfig
+from gestures.types import Control, GestureEvent, HandObservation
+
+IDLE, ENGAGED, RELEASED = "idle", "engaged", "released"
+
+
+class MappingError(ValueError):
+    """A bad [gestures] table; the message names the key as gestures.<key>."""
+
+
+def _pair(key: str, v) -> tuple[float, float]:
+    if not (isinstance(v, list | tuple) and len(v) == 2 and all(_is_num(a) for a in v)):
+        raise MappingError(f"gestures.{key} must be two numbers [min, max], got {v!r}")
+    lo, hi = float(v[0]), float(v[1])
+    if not lo < hi:
+        raise MappingError(f"gestures.{key} must have min < max, got {v!r}")
+    return lo, hi
+
+
+def _is_num(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+@dataclass(frozen=True)
+class ControlMapping:
+    """Maps the mirrored palm centre (selfie view) to a container target in scene units.
+
+    The part of the image inside `active` (fraction of width and height, the same for both axes)
+    spans x_range and y_range; outside it the target stays at the edge. Image up is scene up.
+    z is fixed. The target moves at most max_speed (m/s), starting from `home` (default: bottom
+    centre of the ranges) when an engagement begins, so a tracking jump never teleports it.
+    force_gain (1/s) turns the hand's velocity in scene units into an acceleration for scenes driven by force.
+    """
+
+    x_range: tuple[float, float] = (-0.2, 0.2)
+    y_range: tuple[float, float] = (0.0, 0.2)
+    z: float = 0.0
+    max_speed: float = 1.0
+    force_gain: float = 0.0
+    active: tuple[float, float] = (0.15, 0.85)
+    home: tuple[float, float, float] | None = None
+
+    @property
+    def start(self) -> np.ndarray:
+        """Where the target starts when an engagement begins (home, else bottom centre of the ranges)."""
+        if self.home is not None:
+            return np.array(self.home, dtype=np.float64)
+        return np.array([0.5 * (self.x_range[0] + self.x_range[1]), self.y_range[0], self.z])
+
+    @classmethod
+    def from_dict(cls, d: dict | None) -> ControlMapping:
+        """Builds a mapping from a scene's [gestures] table; unknown or bad keys raise MappingError."""
+        if d is None:
+            return cls()
+        if not isinstance(d, dict):
+            raise MappingError("gestures must be a table")
+        known = {f.name for f in fields(cls)}
+        for key in d:
+            if key not in known:
+                raise MappingError(f"gestures.{key} is not a known key (known: {', '.join(sorted(known))})")
+        kw = {}
+        for key in ("x_range", "y_range", "active"):
+            if key in d:
+                kw[key] = _pair(key, d[key])
+        if "active" in kw and not (0.0 <= kw["active"][0] and kw["active"][1] <= 1.0):
+            raise MappingError(f"gestures.active must lie within [0, 1], got {d['active']!r}")
+        if "home" in d:
+            h = d["home"]
+            if not (isinstance(h, list | tuple) and len(h) == 3 and all(_is_num(a) for a in h)):
+                raise MappingError(f"gestures.home must be three numbers [x, y, z], got {h!r}")
+            kw["home"] = tuple(float(a) for a in h)
+        for key in ("z", "max_speed", "force_gain"):
+            if key in d:
+                if not _is_num(d[key]):
+                    raise MappingError(f"gestures.{key} must be a number, got {d[key]!r}")
+                kw[key] = float(d[key])
+        if kw.get("max_speed", 1.0) <= 0:
+            raise MappingError(f"gestures.max_speed must be > 0, got {d['max_speed']!r}")
+        if kw.get("force_gain", 0.0) < 0:
+            raise MappingError(f"gestures.force_gain must be >= 0, got {d['force_gain']!r}")
+        return cls(**kw)
+
+    def target(self, palm_center: np.ndarray) -> np.ndarray:
+        """Scene position for a palm centre in normalised image coords (unmirrored)."""
+        a0, a1 = self.active
+        u = float(np.clip(((1.0 - palm_center[0]) - a0) / (a1 - a0), 0.0, 1.0))  # mirrored like a selfie
+        v = float(np.clip((palm_center[1] - a0) / (a1 - a0), 0.0, 1.0))
+        x = self.x_range[0] + u * (self.x_range[1] - self.x_range[0])
+        y = self.y_range[1] - v * (self.y_range[1] - self.y_range[0])  # image y grows downwards
+        return np.array([x, y, self.z])
+
+
+@dataclass
+class InteractionOutput:
+    state: str
+    events: list[GestureEvent] = field(default_factory=list)
+    control: Control = field(default_factory=Control)
+    hand: HandObservation | None = None
+
+
+class Interaction:
+    """Follows one visitor's hand, classifies its gestures and drives the state machine.
+
+    Follows the hand that engaged while it is visible; otherwise the largest (nearest) hand.
+    Call update() once per frame with the frame's time and all observed hands.
+    """
+
+    def __init__(self, mapping: ControlMapping | None = None, config: GestureConfig = DEFAULT) -> None:
+        self.mapping = mapping or ControlMapping()
+        self.cfg = config
+        self.classifier = GestureClassifier(config)
+        self.reset()
+
+    def reset(self) -> None:
+        self.state = IDLE
+        self.classifier.reset()
+        self._followed: HandObservation | None = None
+        self._last_seen: float | None = None
+        self._released_at: float | None = None
+        self._target: np.ndarray | None = None
+        self._raw_prev: tuple[float, np.ndarray] | None = None
+        self._last_t: float | None = None
+
+    def _pick(self, hands: list[HandObservation]) -> HandObservation | None:
+        if not hands:
+            return None
+        prev = self._followed
+        if prev is not None:
+            pc = prev.palm_center_px
+            near = min(hands, key=lambda h: float(np.linalg.norm(h.palm_center_px - pc)))
+            if np.linalg.norm(near.palm_center_px - pc) <= self.cfg.same_hand_dist * prev.palm_width:
+                if self.state == ENGAGED:
+                    return near  # the engaged hand keeps control while visible
+                biggest = max(hands, key=lambda h: h.palm_width)
+                return near if biggest is near or near.palm_width >= 0.8 * biggest.palm_width else biggest
+        return max(hands, key=lambda h: h.palm_width)
+
+    def update(self, t: float, hands: list[HandObservation] | None,
+               frame: int | None = None) -> InteractionOutput:
+        cfg = self.cfg
+        dt = 0.0 if self._last_t is None else max(t - self._last_t, 0.0)
+        self._last_t = t
+        hand = self._pick(hands or [])
+        events: list[GestureEvent] = []
+        if hand is not None:
+            if self._followed is not None and hand is not self._near(hand):
+                self.classifier.reset()  # a different hand: its history starts now
+            self._followed = hand
+            self._last_seen = t
+            for g in self.classifier.update(t, hand):
+                events.append(GestureEvent(t=t, gesture=g, frame=frame))
+        elif self._last_seen is not None and t - self._last_seen > cfg.max_gap_s:
+            self._followed = None
+        for ev in events:
+            if ev.gesture == "wave" and self.state == IDLE:
+                self.state = ENGAGED
+                self._target = None
+                self._raw_prev = None
+            elif ev.gesture == "push" and self.state == ENGAGED:
+                self._release(t)
+        if self.state == ENGAGED and (self._last_seen is None or t - self._last_seen > cfg.lost_timeout_s):
+            self._release(t)
+        if self.state == RELEASED and t - self._released_at >= cfg.released_hold_s:
+            self.state = IDLE
+        control = self._control(t, dt, hand)
+        return InteractionOutput(state=self.state, events=events, control=control, hand=hand)
+
+    def _near(self, hand: HandObservation) -> HandObservation | None:
+        """`hand` if it continues the followed one (close to it), else None."""
+        prev = self._followed
+        if prev is None:
+            return None
+        d = np.linalg.norm(hand.palm_center_px - prev.palm_center_px)
+        return hand if d <= self.cfg.same_hand_dist * prev.palm_width else None
+
+    def _release(self, t: float) -> None:
+        self.state = RELEASED
+        self._released_at = t
+        self._target = None
+        self._raw_prev = None
+
+    def _control(self, t: float, dt: float, hand: HandObservation | None) -> Control:
+        m = self.mapping
+        if self.state != ENGAGED:
+            return Control()
+        if hand is None:
+            tgt = None if self._target is None else tuple(float(v) for v in self._target)
+            return Control(target=tgt)
+        s = self.classifier.last
+        centre = np.array([s.x / hand.image_size[0], s.y / hand.image_size[1]]) if s else hand.palm_center
+        raw = m.target(centre)
+        force = np.zeros(3)
+        if self._raw_prev is not None and t > self._raw_prev[0]:
+            force = m.force_gain * (raw - self._raw_prev[1]) / (t - self._raw_prev[0])
+        self._raw_prev = (t, raw)
+        if self._target is None:
+            self._target = m.start  # never jump: move from the rest position at max_speed
+        if dt <= 0:
+            new, vel = self._target, np.zeros(3)
+        else:
+            step = raw - self._target
+            n = float(np.linalg.norm(step))
+            lim = m.max_speed * dt
+            new = self._target + (step * (lim / n) if n > lim else step)
+            vel = (new - self._target) / dt
+        self._target = new
+        return Control(
+            target=tuple(float(v) for v in new),
+            velocity=tuple(float(v) for v in vel),
+            force=tuple(float(v) for v in force),
+        )
