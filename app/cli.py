@@ -17,8 +17,16 @@ from app.errors import UserError
 COMMANDS = ["run", "record", "gestures", "render", "validate", "bench", "doctor"]
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage mistakes get the same one-line treatment as other bad input."""
+
+    def error(self, message: str):
+        print(f"waterdrop: error: {self.prog}: {message} (see --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="waterdrop", description="Gesture-driven SPH water kiosk.")
+    parser = _Parser(prog="waterdrop", description="Gesture-driven SPH water kiosk.")
     parser.add_argument("-v", "--verbose", action="store_true", help="debug logging on stderr")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True

@@ -42,11 +42,16 @@ def open_source(spec: str, *, check: bool = False):
     from gestures.sources import open_source as _open
 
     try:
-        if check and not spec.startswith("webcam:"):
-            check_file_source(spec)
-        return _open(spec)
+        src = _open(spec)
     except (ValueError, OSError) as e:
         raise UserError(str(e) or f"cannot open source {spec}") from None
+    if check and not getattr(src, "is_live", False):
+        try:
+            check_file_source(spec)
+        except (ValueError, OSError) as e:
+            src.close()
+            raise UserError(str(e) or f"cannot read source {spec}") from None
+    return src
 
 
 def check_file_source(spec: str) -> int:
