@@ -1,0 +1,67 @@
+"""Cube to sphere: a cube of water in zero gravity pulled round by surface tension (paper Fig. 6).
+
+The cube holds the volume of a 1 cm sphere. Its shape is followed with the ratio of the mean
+extent along the cube diagonals to that along the axes (sqrt 3 for the cube, 1 for a sphere);
+the error is that ratio minus 1, averaged over the last tenth of one l = 2 period.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from app.validation.common import cube_extent_ratio, principal_axis_ratio, row, run_scene, thin
+from app.validation.drop_oscillation import RHO, SIGMA, STIFFNESS, rayleigh_omega
+
+NAME = "cube_to_sphere"
+R = 0.01
+SIDE = (4.0 * math.pi / 3.0) ** (1.0 / 3.0) * R
+LEVELS = (10, 13, 16)  # particles along a side
+PERIOD = 2 * math.pi / rayleigh_omega(SIGMA, RHO, R)
+MU = RHO * R**2 / (27.0 * PERIOD / 3.0)  # Lamb time of l = 4 about its period
+T_END = PERIOD
+
+
+def scene(level: int, variant: str) -> dict:
+    s = SIDE / level
+    half = SIDE / 2
+    return {
+        "physics": {"pressure": variant, "stiffness": STIFFNESS, "surface_tension": SIGMA, "viscosity": MU,
+                    "gravity": [0.0, 0.0, 0.0]},
+        "fluid": {"spacing": s, "box": [{"min": [-half] * 3, "max": [half] * 3}]},
+        "container": {"type": "none"},
+        "world": {"min": [-3 * R] * 3, "max": [3 * R] * 3},
+    }
+
+
+def settle_time(t: np.ndarray, ratio: np.ndarray, level: float) -> float | None:
+    """First time the ratio drops below `level` (linear interpolation), None if never."""
+    below = np.nonzero(np.asarray(ratio) < level)[0]
+    if not len(below):
+        return None
+    k = int(below[0])
+    if k == 0:
+        return float(t[0])
+    f = (ratio[k - 1] - level) / (ratio[k - 1] - ratio[k])
+    return float(t[k - 1] + f * (t[k] - t[k - 1]))
+
+
+def run(level: int, variant: str) -> dict:
+    sc = scene(level, variant)
+
+    def probe(state):
+        return {"t": state.time, "ratio": cube_extent_ratio(state.positions),
+                "axes": principal_axis_ratio(state.positions)}
+
+    r = run_scene(sc, T_END, T_END / 100, probe)
+    t = np.array([q["t"] for q in r.samples])
+    y = np.array([q["ratio"] for q in r.samples])
+    if r.failed:
+        return row(NAME, variant, r, None, "final_extent_ratio_minus_1")
+    tail = t >= 0.9 * T_END - 1e-12
+    final = float(y[tail].mean())
+    return row(NAME, variant, r, final - 1.0, "final_extent_ratio_minus_1", ratio_start=float(y[0]),
+               ratio_final=final, ratio_min=float(y.min()), time_to_ratio_1_1=settle_time(t, y, 1.1),
+               principal_axis_ratio_final=float(r.samples[-1]["axes"]),
+               series={"t": thin(t.round(6).tolist()), "ratio": thin(y.round(5).tolist())})

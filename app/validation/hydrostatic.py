@@ -1,0 +1,87 @@
+"""Hydrostatic column: p(y) against rho0 g (H - y) after settling (validation.md 2.4).
+
+A square column (H = 0.5 m, width 0.2 m) in a box, with c = 10 sqrt(g H) (density excess 1 % at
+the bottom) and damping from viscosity and XSPH, settles for 60 H / c. Particle pressures and
+heights averaged over the last third are compared with the line; H is the fill height (the
+weight over the base fixes the bottom pressure whatever the compression). The error is the RMS
+deviation over all particles divided by rho0 g H; a line fit gives the slope against -rho0 g.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from app.validation.common import G, row, run_scene
+
+NAME = "hydrostatic"
+H = 0.5
+W = 0.2
+RHO = 1000.0
+C = 10.0 * math.sqrt(G * H)
+LEVELS = (15, 20, 30)  # H / spacing
+XSPH = 0.5
+SETTLE = 60.0  # in units of H / c
+TAIL = 1.0 / 3.0
+
+
+def scene(level: int, variant: str) -> dict:
+    s = H / level
+    # viscous time-step limit at twice the acoustic one: 0.125 s^2 rho / mu = 2 * 0.4 s / c
+    mu = 0.125 * s * RHO * C / 0.8
+    return {
+        "physics": {"pressure": variant, "stiffness": C * C, "viscosity": mu, "xsph": XSPH,
+                    "gravity": [0.0, -G, 0.0]},
+        "fluid": {"spacing": s, "box": [{"min": [-W / 2, 0.0, -W / 2], "max": [W / 2, H, W / 2]}]},
+        "container": {"type": "box", "position": [0.0, 0.6 * H, 0.0], "size": [W, 1.2 * H, W], "friction": 0.0},
+        "world": {"min": [-W, -0.05, -W], "max": [W, 1.3 * H, W]},
+    }
+
+
+def hydrostatic_error(y: np.ndarray, p: np.ndarray, rho: float, g: float, height: float,
+                      layer: float) -> dict:
+    """RMS of p - rho g (height - y) over rho g height, a line fit p = a + b y, and the mean
+    pressure of the bottom layer (y within layer/2 of the lowest particle) over its reference."""
+    y = np.asarray(y, np.float64)
+    p = np.asarray(p, np.float64)
+    ref = rho * g * (height - y)
+    scale = rho * g * height
+    b, a = np.polyfit(y, p, 1)
+    bottom = y < y.min() + 0.5 * layer
+    return {
+        "rel_l2": float(np.sqrt(np.mean((p - ref) ** 2)) / scale),
+        "slope_ratio": float(-b / (rho * g)),
+        "surface_from_fit": float(-a / b) if b != 0 else None,
+        "bottom_ratio": float(np.mean(p[bottom]) / np.mean(ref[bottom])) if np.mean(ref[bottom]) > 0 else None,
+    }
+
+
+def run(level: int, variant: str) -> dict:
+    sc = scene(level, variant)
+    s = sc["fluid"]["spacing"]
+    t_end = SETTLE * H / C
+    acc = {"y": None, "p": None, "k": 0}
+
+    def probe(state):
+        if state.time >= (1 - TAIL) * t_end - 1e-9:
+            y = state.positions[:, 1].astype(np.float64)
+            p = state.pressures.astype(np.float64)
+            if acc["k"] == 0:
+                acc["y"], acc["p"] = y.copy(), p.copy()
+            else:
+                acc["y"] += y
+                acc["p"] += p
+            acc["k"] += 1
+        return {"t": state.time, "top": float(np.percentile(state.positions[:, 1], 99.0)),
+                "rho_max": float(state.densities.max() / RHO)}
+
+    r = run_scene(sc, t_end, t_end / 150, probe)
+    if r.failed or acc["k"] == 0:
+        return row(NAME, variant, r, None, "rel_l2_pressure")
+    y = acc["y"] / acc["k"]
+    p = acc["p"] / acc["k"]
+    e = hydrostatic_error(y, p, RHO, G, H, s)
+    top0, top1 = r.samples[0]["top"], r.samples[-1]["top"]
+    return row(NAME, variant, r, e["rel_l2"], "rel_l2_pressure", **e, surface_drift_spacings=(top1 - top0) / s,
+               density_excess_bottom_theory=G * H / C**2, averaged_samples=acc["k"])

@@ -1,0 +1,71 @@
+"""Laplace pressure of a static drop: p_in - p_out against 2 sigma / R (validation.md 2.3).
+
+A sphere of water in zero gravity, heavily damped (Lamb time a quarter of the l = 2 period), is
+left to settle for one period; over the last 40 % the mean pressure of the inner particles
+(r < R/2) minus that of the outer shell (r > R - spacing) is compared with 2 sigma / R, and the
+largest speed left (the spurious currents) is recorded.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from app.validation.common import centroid, equivalent_radius, row, run_scene
+from app.validation.drop_oscillation import RHO, SIGMA, STIFFNESS, rayleigh_omega
+
+NAME = "laplace_pressure"
+R = 0.01
+LEVELS = (6, 8, 10)  # R / spacing
+PERIOD = 2 * math.pi / rayleigh_omega(SIGMA, RHO, R)
+MU = RHO * R**2 / (5.0 * 0.25 * PERIOD)
+SETTLE = 1.0  # periods
+TAIL = 0.4  # fraction of the run averaged
+
+
+def scene(level: int, variant: str) -> dict:
+    s = R / level
+    return {
+        "physics": {"pressure": variant, "stiffness": STIFFNESS, "surface_tension": SIGMA,
+                    "viscosity": MU, "gravity": [0.0, 0.0, 0.0]},
+        "fluid": {"spacing": s, "sphere": [{"center": [0.0, 0.0, 0.0], "radius": R}]},
+        "container": {"type": "none"},
+        "world": {"min": [-3 * R] * 3, "max": [3 * R] * 3},
+    }
+
+
+def inner_outer_pressure(x: np.ndarray, p: np.ndarray, radius: float, spacing: float) -> tuple[float, float]:
+    """Mean pressure of the particles within radius/2 of the centroid, and of the outer shell."""
+    r = np.linalg.norm(np.asarray(x, np.float64) - centroid(x), axis=1)
+    inner = r < 0.5 * radius
+    outer = r > radius - spacing
+    if not inner.any() or not outer.any():
+        raise ValueError("inner_outer_pressure: the drop has no inner or no outer particles")
+    return float(np.mean(p[inner])), float(np.mean(p[outer]))
+
+
+def run(level: int, variant: str) -> dict:
+    sc = scene(level, variant)
+    s = sc["fluid"]["spacing"]
+
+    def probe(state):
+        r_eff = equivalent_radius(len(state.positions), s)
+        p_in, p_out = inner_outer_pressure(state.positions, state.pressures, r_eff, s)
+        speed = float(np.sqrt((state.velocities.astype(np.float64) ** 2).sum(1).max()))
+        return {"t": state.time, "p_in": p_in, "p_out": p_out, "vmax": speed, "radius": r_eff}
+
+    t_end = SETTLE * PERIOD
+    r = run_scene(sc, t_end, t_end / 100, probe)
+    if r.failed:
+        return row(NAME, variant, r, None, "rel_err_laplace_dp")
+    tail = [q for q in r.samples if q["t"] >= (1 - TAIL) * t_end - 1e-12]
+    p_in = float(np.mean([q["p_in"] for q in tail]))
+    p_out = float(np.mean([q["p_out"] for q in tail]))
+    radius = tail[-1]["radius"]
+    dp_theory = 2 * SIGMA / radius
+    dp = p_in - p_out
+    vmax = float(max(q["vmax"] for q in tail))
+    return row(NAME, variant, r, abs(dp / dp_theory - 1.0), "rel_err_laplace_dp", dp=dp, dp_theory=dp_theory,
+               dp_ratio=dp / dp_theory, p_in=p_in, p_out=p_out, radius=radius,
+               spurious_speed_max=vmax, spurious_capillary_number=vmax * MU / SIGMA)

@@ -1,0 +1,89 @@
+"""Momentum: a drop in free flight, spinning, in zero gravity (no walls, no viscosity).
+
+The drop (R = 1 cm) moves at 5 cm/s and spins at 5 rad/s. It starts compressed (lattice shrunk
+by 2 %, 6 % above the rest density) so that pressure forces act as it expands. Linear momentum
+and the angular momentum about the centre of mass should keep their start values; the error is
+the larger of the two relative drifts (largest over the run), for the pressure forces alone. A
+second run with surface tension on measures that term's drift too (the CSF force is not
+pairwise antisymmetric). Equal particle masses, so momenta per unit mass are used.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from app.validation.common import row, run_scene, thin
+from app.validation.drop_oscillation import RHO, SIGMA, STIFFNESS
+
+NAME = "momentum"
+R = 0.01
+LEVELS = (6, 8, 10)  # R / spacing
+VELOCITY = (0.05, 0.0, 0.0)
+SPIN = (0.0, 0.0, 5.0)
+T_END = 0.1
+
+
+SHRINK = 0.98
+
+
+def scene(level: int, variant: str, sigma: float = 0.0) -> dict:
+    s = R / level
+    return {
+        "physics": {"pressure": variant, "stiffness": STIFFNESS, "surface_tension": sigma,
+                    "gravity": [0.0, 0.0, 0.0]},
+        "fluid": {"spacing": s, "sphere": [{"center": [0.0, 0.0, 0.0], "radius": R}],
+                  "velocity": list(VELOCITY), "angular_velocity": list(SPIN)},
+        "container": {"type": "none"},
+        "world": {"min": [-3.5 * R] * 3, "max": [3.5 * R + VELOCITY[0] * T_END, 3.5 * R, 3.5 * R]},
+    }
+
+
+def momenta(x: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Linear momentum and angular momentum about the centre of mass, per unit mass (means)."""
+    x = np.asarray(x, np.float64)
+    v = np.asarray(v, np.float64)
+    d = x - x.mean(axis=0)
+    return v.mean(axis=0), np.cross(d, v).mean(axis=0)
+
+
+def drift(series: np.ndarray) -> float:
+    """Largest |q(t) - q(0)| / |q(0)| over a series of vectors."""
+    q = np.asarray(series, np.float64)
+    ref = np.linalg.norm(q[0])
+    if ref == 0:
+        raise ValueError("drift: the reference value is zero")
+    return float(np.linalg.norm(q - q[0], axis=1).max() / ref)
+
+
+def compress(fluid) -> None:
+    """Shrink the seeded drop about its centre; velocities stay the scene's translation + spin."""
+    x = fluid.state().positions.astype(np.float64)
+    c = x.mean(axis=0)
+    x = c + SHRINK * (x - c)
+    v = np.array(VELOCITY) + np.cross(np.array(SPIN), x - c)
+    fluid.set_particles(x.astype(np.float32), v.astype(np.float32))
+
+
+def _measure(sc: dict):
+    def probe(state):
+        p, l = momenta(state.positions, state.velocities)
+        return {"t": state.time, "P": p.tolist(), "L": l.tolist()}
+
+    r = run_scene(sc, T_END, T_END / 100, probe, setup=compress)
+    P = np.array([q["P"] for q in r.samples])
+    L = np.array([q["L"] for q in r.samples])
+    return r, P, L
+
+
+def run(level: int, variant: str) -> dict:
+    r, P, L = _measure(scene(level, variant))
+    dp, dl = drift(P), drift(L)
+    r_st, P_st, L_st = _measure(scene(level, variant, SIGMA))
+    t = [q["t"] for q in r.samples]
+    return row(NAME, variant, r, None if r.failed else max(dp, dl), "max_rel_drift_P_L",
+               drift_P=dp, drift_L=dl, P0=P[0].tolist(), L0=L[0].tolist(), P_end=P[-1].tolist(),
+               L_end=L[-1].tolist(), with_surface_tension={
+                   "sigma": SIGMA, "drift_P": drift(P_st), "drift_L": drift(L_st), "failed": r_st.failed,
+                   "wall_s": round(r_st.wall_s, 3)},
+               series={"t": thin([round(x, 5) for x in t]),
+                       "drift_L": thin((np.linalg.norm(L - L[0], axis=1) / np.linalg.norm(L[0])).round(6).tolist())})

@@ -1,0 +1,199 @@
+"""The validation report: JSON, a markdown table and plots (error against wall time, log-log)."""
+
+from __future__ import annotations
+
+import math
+import os
+import platform
+
+from app.validation import CASES, VARIANTS
+
+CASE_TITLES = {
+    "dam_break": "Dam break (Martin & Moyce)",
+    "drop_oscillation": "Drop oscillation (Rayleigh l=2)",
+    "laplace_pressure": "Laplace pressure",
+    "hydrostatic": "Hydrostatic column",
+    "momentum": "Momentum drift",
+    "cube_to_sphere": "Cube to sphere",
+}
+
+# per case: extra keys worth a column in the table, with a format
+DETAILS = {
+    "dam_break": [("rms_raw", "raw RMS {:.3f}"), ("shift", "shift {:+.3f}")],
+    "drop_oscillation": [("omega_ratio", "omega/omega_R {:.3f}"), ("decay_ratio", "decay/Lamb {:.2f}")],
+    "laplace_pressure": [("dp_ratio", "dp/(2 sigma/R) {:.3f}"), ("spurious_speed_max", "v_spurious {:.3g} m/s")],
+    "hydrostatic": [("slope_ratio", "slope/(-rho g) {:.3f}"), ("bottom_ratio", "p_bottom/ref {:.3f}")],
+    "momentum": [("drift_P", "dP {:.2g}"), ("drift_L", "dL {:.2g}")],
+    "cube_to_sphere": [("ratio_start", "start {:.3f}"), ("time_to_ratio_1_1", "t(ratio<1.1) {:.3f} s")],
+}
+
+
+def machine() -> str:
+    cpu = platform.processor() or "cpu"
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} cores"
+
+
+def _fmt(v, spec="{:.3g}") -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float) and not math.isfinite(v):
+        return "-"
+    return spec.format(v)
+
+
+def _details(r: dict) -> str:
+    parts = []
+    for key, spec in DETAILS.get(r["case"], []):
+        v = r.get(key)
+        if v is not None:
+            parts.append(spec.format(v))
+    if r["case"] == "momentum" and isinstance(r.get("with_surface_tension"), dict):
+        st = r["with_surface_tension"]
+        parts.append(f"with sigma: dP {st['drift_P']:.2g}, dL {st['drift_L']:.2g}")
+    if r.get("failed"):
+        parts.append(f"stopped: {r['failed']}")
+    if r.get("error_message"):
+        parts.append(f"error: {r['error_message']}")
+    return "; ".join(parts)
+
+
+def markdown(result: dict) -> str:
+    meta = result.get("meta", {})
+    lines = ["# Validation report", ""]
+    lines.append(f"Machine: {meta.get('machine', machine())}; backend {meta.get('backend', '?')}; "
+                 f"{'quick (smallest resolution only)' if meta.get('quick') else 'full'} run; "
+                 f"total {meta.get('total_s', 0):.0f} s wall. Wall time = time in `advance` "
+                 "(build, compile and sampling excluded).")
+    lines.append("")
+    lines.append("![error against wall time](errors_vs_wall_time.png)")
+    lines.append("")
+    lines.append("| case | variant | particles | error | error measure | wall s | steps | details |")
+    lines.append("|---|---|---|---|---|---|---|---|")
+    for r in result["cases"]:
+        lines.append(f"| {r['case']} | {r['variant']} | {r.get('particles', '-')} | {_fmt(r.get('error'))} | "
+                     f"{r.get('error_name', '-')} | {_fmt(r.get('wall_s'), '{:.1f}')} | {r.get('steps', '-')} | "
+                     f"{_details(r)} |")
+    peer = result.get("peer")
+    if peer:
+        lines += ["", "## Peer: SPlisHSPlasH on the same dam break", ""]
+        if peer.get("error") is not None:
+            lines.append(f"{peer['name']}, {peer['particles']} fluid particles: RMS dZ shifted "
+                         f"{peer['error']:.3f} (shift {peer['shift']:+.3f}), raw {peer['rms_raw']:.3f}; "
+                         f"{peer['wall_s']:.1f} s wall for {peer['steps']} steps "
+                         f"({peer['ms_per_step']:.1f} ms/step, dt {peer['dt'] * 1000:.3g} ms).")
+        else:
+            lines.append(f"not run: {peer.get('reason', '?')}")
+    lines += ["", "## Accurate against general pressure form (finest resolution)", ""]
+    lines.append("| case | error accurate | error general | wall s accurate | wall s general |")
+    lines.append("|---|---|---|---|---|")
+    for case in CASES:
+        rows = {r["variant"]: r for r in result["cases"] if r["case"] == case}
+        best = {}
+        for v in VARIANTS:
+            cand = [r for r in result["cases"] if r["case"] == case and r["variant"] == v]
+            if cand:
+                best[v] = max(cand, key=lambda r: r.get("particles") or 0)
+        if not rows:
+            continue
+        a, g = best.get("accurate", {}), best.get("general", {})
+        lines.append(f"| {case} | {_fmt(a.get('error'))} | {_fmt(g.get('error'))} | "
+                     f"{_fmt(a.get('wall_s'), '{:.1f}')} | {_fmt(g.get('wall_s'), '{:.1f}')} |")
+    if result.get("stability"):
+        lines += ["", "## Stability matrix", ""]
+        lines.append("| entry | ok | status | detail |")
+        lines.append("|---|---|---|---|")
+        for s in result["stability"]:
+            lines.append(f"| {s['case']} | {'yes' if s['ok'] else '**no**'} | {s.get('status', '-')} | "
+                         f"{s.get('detail', '').replace('|', '/')} |")
+    figs = [f for f in ("dam_break_front.png", "shapes.png") if f in result.get("meta", {}).get("figures", [])]
+    if figs:
+        lines += ["", "## More plots", ""] + [f"![{f}]({f})" for f in figs]
+    return "\n".join(lines) + "\n"
+
+
+def plots(result: dict, folder: str) -> list[str]:
+    """Write the PNGs into folder; returns their file names."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = []
+    cases = [c for c in CASES if any(r["case"] == c for r in result["cases"])]
+    if cases:
+        cols = 3
+        rows_n = math.ceil(len(cases) / cols)
+        fig, axes = plt.subplots(rows_n, cols, figsize=(5 * cols, 4 * rows_n), squeeze=False)
+        for ax, case in zip(axes.flat, cases, strict=False):
+            for v, style in zip(VARIANTS, ("o-", "s--"), strict=True):
+                rs = sorted((r for r in result["cases"] if r["case"] == case and r["variant"] == v
+                             and r.get("error") is not None and r.get("wall_s")), key=lambda r: r["wall_s"])
+                if rs:
+                    ax.plot([r["wall_s"] for r in rs], [max(r["error"], 1e-12) for r in rs], style, label=v)
+                    for r in rs:
+                        ax.annotate(str(r["particles"]), (r["wall_s"], max(r["error"], 1e-12)), fontsize=7,
+                                    textcoords="offset points", xytext=(3, 3))
+            peer = result.get("peer")
+            if case == "dam_break" and peer and peer.get("error") is not None:
+                ax.plot([peer["wall_s"]], [peer["error"]], "r*", markersize=12, label=peer["name"])
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_title(CASE_TITLES.get(case, case), fontsize=10)
+            ax.set_xlabel("wall time (s)")
+            names_err = {r["error_name"] for r in result["cases"] if r["case"] == case}
+            ax.set_ylabel(", ".join(sorted(names_err)), fontsize=8)
+            ax.grid(True, which="both", alpha=0.3)
+            ax.legend(fontsize=7)
+        for ax in list(axes.flat)[len(cases):]:
+            ax.axis("off")
+        fig.tight_layout()
+        fig.savefig(os.path.join(folder, "errors_vs_wall_time.png"), dpi=110)
+        plt.close(fig)
+        names.append("errors_vs_wall_time.png")
+    db = [r for r in result["cases"] if r["case"] == "dam_break" and r.get("series")]
+    if db:
+        from app.validation.dam_break import MM_T, MM_Z
+
+        fig, ax = plt.subplots(figsize=(7, 5))
+        ax.plot(MM_T, MM_Z, "ko", label="Martin & Moyce 1952, n^2 = 2")
+        for r in db:
+            ax.plot(r["series"]["T"], r["series"]["Z"], "-" if r["variant"] == "accurate" else "--",
+                    label=f"{r['variant']} {r['particles']} (raw)")
+        peer = result.get("peer")
+        if peer and peer.get("series"):
+            ax.plot(peer["series"]["T"], peer["series"]["Z"], "r:", label=f"{peer['name']} {peer['particles']}")
+        ax.set_xlabel("T = t sqrt(2g/a)")
+        ax.set_ylabel("Z = x/a")
+        ax.set_xlim(0, 4.2)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(os.path.join(folder, "dam_break_front.png"), dpi=110)
+        plt.close(fig)
+        names.append("dam_break_front.png")
+    shp = [r for r in result["cases"] if r["case"] in ("drop_oscillation", "cube_to_sphere") and r.get("series")]
+    if shp:
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+        for ax, case, ylab in ((axes[0], "drop_oscillation", "axis ratio sqrt(<y^2>/<x^2>)"),
+                               (axes[1], "cube_to_sphere", "diagonal / axis extent")):
+            for r in (q for q in shp if q["case"] == case):
+                ax.plot(r["series"]["t"], r["series"]["ratio"], "-" if r["variant"] == "accurate" else "--",
+                        label=f"{r['variant']} {r['particles']}")
+            ax.set_title(CASE_TITLES[case], fontsize=10)
+            ax.set_xlabel("t (s)")
+            ax.set_ylabel(ylab)
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(os.path.join(folder, "shapes.png"), dpi=110)
+        plt.close(fig)
+        names.append("shapes.png")
+    return names

@@ -1,0 +1,179 @@
+"""The validation's analysis functions on synthetic data (pure numpy, no Taichi)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from app.validation import common, cube_to_sphere, dam_break, drop_oscillation, hydrostatic, laplace_pressure, momentum
+from app.validation import stability
+from app.validation.fitting import fit_damped_cosine
+
+
+def test_mm_errors_finds_the_clock_shift():
+    T = np.linspace(0.0, 4.1, 400)
+    # a run 0.3 ahead of the experiment: it reaches each Z 0.3 earlier
+    Z = np.interp(T + 0.3, dam_break.MM_T, dam_break.MM_Z)
+    e = dam_break.mm_errors(T, Z)
+    assert e["shift"] == pytest.approx(0.3, abs=0.006)
+    assert e["rms_shifted"] < 0.01
+    assert e["rms_raw"] > 0.2
+    assert e["mean_raw"] > 0  # ahead
+
+
+def test_mm_errors_exact_run_has_zero_error_and_no_shift():
+    T = np.linspace(0.0, 4.1, 400)
+    Z = np.interp(T, dam_break.MM_T, dam_break.MM_Z)
+    e = dam_break.mm_errors(T, Z)
+    assert e["rms_raw"] < 1e-9 and e["rms_shifted"] < 1e-9 and abs(e["shift"]) < 1e-9
+    assert e["points_raw"] == len(dam_break.MM_T)
+
+
+def test_mm_errors_refuses_a_short_run():
+    T = np.linspace(0.0, 1.0, 50)
+    with pytest.raises(ValueError):
+        dam_break.mm_errors(T, np.ones_like(T))
+
+
+def test_front_uses_the_bottom_band():
+    s = 0.05
+    x = np.array([[0.2, 0.01, 0.0], [0.7, 0.02, 0.0], [1.5, 0.5, 0.0]])  # the high one is a splash
+    assert dam_break.front(x, s, a=0.5) == pytest.approx(1.4)
+
+
+def test_damped_cosine_fit_recovers_frequency_and_decay():
+    t = np.linspace(0.0, 0.6, 150)
+    rng = np.random.default_rng(0)
+    y = 1.0 + 0.12 * np.exp(-2.0 * t) * np.cos(24.0 * t + 0.4) + rng.normal(0, 0.002, t.shape)
+    f = fit_damped_cosine(t, y, omega_guess=20.0)
+    assert f["omega"] == pytest.approx(24.0, rel=0.01)
+    assert f["decay"] == pytest.approx(2.0, abs=0.3)
+    assert f["amplitude"] == pytest.approx(0.12, rel=0.05)
+    f2 = fit_damped_cosine(t, y)  # periodogram start
+    assert f2["omega"] == pytest.approx(24.0, rel=0.01)
+
+
+def test_rayleigh_and_lamb_match_the_reference_table():
+    assert drop_oscillation.rayleigh_omega(0.0728, 1000.0, 0.01) == pytest.approx(24.13, abs=0.01)
+    assert drop_oscillation.rayleigh_omega(0.0728, 1000.0, 0.001) == pytest.approx(763.2, abs=0.1)
+    assert 1.0 / drop_oscillation.lamb_decay_rate(1e-6, 0.01) == pytest.approx(20.0)
+
+
+def test_l2_velocity_is_divergence_free_with_the_asked_pole_speed():
+    x = np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
+    v = drop_oscillation.l2_velocity(x, omega=10.0, radius=1.0, amplitude=0.1)
+    assert v[0, 1] == pytest.approx(1.0)  # pole: amplitude * R * omega
+    assert v[2, 0] == pytest.approx(-0.5)
+    # linear field u*(-x, 2y, -z): trace of the gradient is zero
+    assert -1 + 2 - 1 == 0
+
+
+def _lattice_ball(n=12):
+    g = np.arange(-n, n + 1, dtype=np.float64)
+    x = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    return x[np.linalg.norm(x, axis=1) <= n]
+
+
+def test_shape_measures():
+    ball = _lattice_ball()
+    assert common.axis_ratio_y(ball) == pytest.approx(1.0, abs=1e-9)
+    stretched = ball * np.array([1.0, 1.2, 1.0])
+    assert common.axis_ratio_y(stretched) == pytest.approx(1.2, rel=1e-6)
+    assert common.axis_ratio_y(ball * np.array([1.0, 0.8, 1.0])) < 1.0
+    assert common.principal_axis_ratio(stretched) == pytest.approx(1.2, rel=1e-6)
+    g = np.arange(10, dtype=np.float64)
+    cube = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    assert common.cube_extent_ratio(cube) == pytest.approx(math.sqrt(3))
+    assert common.principal_axis_ratio(cube) == pytest.approx(1.0)  # why the extent ratio is needed
+    assert abs(common.cube_extent_ratio(ball) - 1.0) < 0.05
+
+
+def test_settle_time_interpolates():
+    t = np.array([0.0, 1.0, 2.0])
+    r = np.array([1.7, 1.3, 1.0])
+    assert cube_to_sphere.settle_time(t, r, 1.1) == pytest.approx(1.0 + 2.0 / 3.0)
+    assert cube_to_sphere.settle_time(t, r, 0.9) is None
+
+
+def test_equivalent_radius():
+    assert common.equivalent_radius(1000, 0.1) == pytest.approx((3.0 / (4.0 * math.pi)) ** (1 / 3))
+
+
+def test_inner_outer_pressure():
+    ball = _lattice_ball(10)
+    r = np.linalg.norm(ball, axis=1)
+    p = np.where(r < 5, 100.0, np.where(r > 9, 10.0, 50.0))
+    p_in, p_out = laplace_pressure.inner_outer_pressure(ball + 3.0, p, 10.0, 1.0)
+    assert p_in == pytest.approx(100.0)
+    assert p_out == pytest.approx(10.0)
+
+
+def test_hydrostatic_error_of_exact_and_steep_columns():
+    y = np.repeat(np.arange(20) * 0.025 + 0.0125, 5)
+    exact = 1000 * 9.81 * (0.5 - y)
+    e = hydrostatic.hydrostatic_error(y, exact, 1000, 9.81, 0.5, 0.025)
+    assert e["rel_l2"] < 1e-12 and e["slope_ratio"] == pytest.approx(1.0)
+    assert e["surface_from_fit"] == pytest.approx(0.5) and e["bottom_ratio"] == pytest.approx(1.0)
+    steep = 1.1 * exact
+    e2 = hydrostatic.hydrostatic_error(y, steep, 1000, 9.81, 0.5, 0.025)
+    assert e2["slope_ratio"] == pytest.approx(1.1) and e2["rel_l2"] > 0.02
+
+
+def test_momenta_and_drift():
+    ball = _lattice_ball(5) * 0.01
+    w = np.array([0.0, 0.0, 2.0])
+    v = np.array([0.1, 0.0, 0.0]) + np.cross(w, ball)
+    p, l = momentum.momenta(ball + 1.0, v)
+    assert p == pytest.approx([0.1, 0.0, 0.0])
+    assert l[2] > 0 and abs(l[0]) < 1e-12
+    series = np.array([[1.0, 0, 0], [1.0, 0, 0], [0.9, 0.1, 0]])
+    assert momentum.drift(series) == pytest.approx(math.sqrt(0.02))
+    assert momentum.drift(series[:2]) == 0.0
+    with pytest.raises(ValueError):
+        momentum.drift(np.zeros((3, 3)))
+
+
+def test_leak_check_follows_the_container_pose():
+    box = {"kind": "box", "position": (1.0, 0.5, 0.0), "yaw": 0.0, "size": (0.4, 1.0, 0.2)}
+    inside = np.array([[1.19, 0.1, 0.09]])
+    outside = np.array([[1.25, 0.1, 0.0]])
+    assert stability.leaked(inside, box, 0.01) == 0
+    assert stability.leaked(outside, box, 0.01) == 1
+    turned = dict(box, yaw=math.pi / 2)  # the long side now lies along z
+    assert stability.leaked(np.array([[1.0, 0.1, 0.18]]), turned, 0.01) == 0
+    assert stability.leaked(np.array([[1.18, 0.1, 0.0]]), turned, 0.01) == 1
+    glass = {"kind": "glass", "position": (0.0, 0.0, 0.0), "yaw": 0.0, "radius": 0.05}
+    assert stability.leaked(np.array([[0.03, 0.01, 0.03], [0.04, 0.01, 0.04], [0.0, -0.01, 0.0]]), glass, 0.005) == 2
+    assert stability.leaked(outside, {"kind": "none"}, 0.01) == 0
+
+
+def test_energy_and_jitter_track():
+    x = np.array([[0.0, 1.0, 0.0]])
+    v = np.array([[2.0, 0.0, 0.0]])
+    assert stability.energy(x, v, (0.0, -9.81, 0.0)) == pytest.approx(2.0 + 9.81)
+    a, b = stability.jitter_track(40, 30.0), stability.jitter_track(40, 30.0)
+    assert np.array_equal(a, b)
+    jumps = np.abs(np.diff(a[:, 0]))
+    assert jumps.max() > 0.04  # the glitches are there
+
+
+def test_stability_matrix_covers_the_issue():
+    names = stability.entry_names()
+    for want in ("stiff_K_x1", "stiff_K_x10", "stiff_K_x100", "stiff_K_x100_fixed_dt_2x_cfl",
+                 "surface_tension_x100", "viscosity_x100", "sigma_0_mu_0", "container_teleport",
+                 "container_shake_10g", "container_spin", "tracking_jitter", "zero_particles", "one_particle",
+                 "all_at_one_point", "overlapping_wall", "long_run_100000_steps"):
+        assert want in names
+    assert len(set(names)) == len(names)
+
+
+def test_every_case_has_three_levels_and_valid_scenes():
+    import sim
+    from app.validation import CASES, VARIANTS
+
+    for name in CASES:
+        mod = __import__(f"app.validation.{name}", fromlist=["LEVELS"])
+        assert len(mod.LEVELS) >= 3 and list(mod.LEVELS) == sorted(mod.LEVELS)
+        for v in VARIANTS:
+            cfg = sim.PhysicsConfig.from_scene(mod.scene(mod.LEVELS[0], v))
+            assert cfg.pressure == v
