@@ -1,15 +1,106 @@
-"""`waterdrop gestures`."""
+"""`waterdrop gestures SOURCE --json`: track and classify only.
+
+With --json, stdout carries one JSON object per recognised gesture and nothing else:
+{"t": 1.23, "frame": 37, "gesture": "wave", "state": "engaged"}; logs go to stderr.
+`waterdrop gestures --report` runs the labelled clip set of the shared media and prints
+per-clip results, precision/recall and latency (--json: one summary object).
+"""
 
 from __future__ import annotations
 
+import json
+import logging
 import sys
+import time
+
+from app.errors import UserError
+
+log = logging.getLogger("waterdrop.gestures")
 
 
 def register(sub) -> None:
-    p = sub.add_parser("gestures", help="gestures (not built yet)")
+    p = sub.add_parser("gestures", help="track a hand and print recognised gestures",
+                       description="Track and classify only: webcam:N, a video file or a .jsonl recording.")
+    p.add_argument("source", nargs="?", help="webcam:N | video file | .jsonl landmark recording")
+    p.add_argument("--json", action="store_true", help="one JSON object per event on stdout, nothing else")
+    p.add_argument("--frames", type=int, default=None, help="stop after N frames")
+    p.add_argument("--report", action="store_true",
+                   help="evaluate on the labelled clips of the shared media (precision, recall, latency)")
+    p.add_argument("--all", action="store_true", help="with --report: also list the unlabelled clips")
     p.set_defaults(func=_run)
 
 
 def _run(args) -> int:
-    print("waterdrop: gestures is not built yet", file=sys.stderr)
-    return 1
+    if args.report:
+        return _report(args)
+    if not args.source:
+        raise UserError("gestures: give a SOURCE (webcam:N, a video or a .jsonl recording), or --report")
+    if args.frames is not None and args.frames <= 0:
+        raise UserError("--frames must be a positive number")
+    from gestures.interaction import Interaction
+    from gestures.sources import open_source
+
+    try:
+        src = open_source(args.source)
+    except (ValueError, OSError) as e:
+        raise UserError(str(e)) from None
+    tracker = None
+    try:
+        if not args.source.lower().endswith(".jsonl"):
+            tracker = _tracker()
+        inter = Interaction()
+        n = seen = 0
+        spent = 0.0
+        for fr in src:
+            if args.frames is not None and n >= args.frames:
+                break
+            t0 = time.perf_counter()
+            hands = tracker.observe(fr) if tracker is not None else (fr.hands or [])
+            spent += time.perf_counter() - t0
+            out = inter.update(fr.t, hands, frame=fr.index)
+            n += 1
+            seen += bool(hands)
+            for ev in out.events:
+                rec = {"t": round(ev.t, 3), "frame": ev.frame, "gesture": ev.gesture, "state": out.state}
+                if args.json:
+                    print(json.dumps(rec), flush=True)
+                else:
+                    print(f"t={ev.t:7.2f} s  frame {ev.frame:5d}  {ev.gesture:5s} -> {out.state}", flush=True)
+        api = tracker.api if tracker is not None else "recording"
+        log.info("%s: %d frames, hand in %d (%.0f%%), tracker %s %.1f ms/frame", args.source, n, seen,
+                 100.0 * seen / max(n, 1), api, 1000.0 * spent / max(n, 1))
+    except (ValueError, OSError) as e:
+        raise UserError(str(e)) from None
+    finally:
+        if tracker is not None:
+            tracker.close()
+        src.close()
+    return 0
+
+
+def _tracker():
+    try:
+        from gestures.tracker import HandTracker
+
+        return HandTracker()
+    except Exception as e:  # noqa: BLE001 - missing model or runtime: one line
+        raise UserError(f"hand tracker unavailable: {e}") from None
+
+
+def _report(args) -> int:
+    from gestures import evaluate
+
+    media = evaluate.media_dir()
+    if media is None:
+        raise UserError("shared media not found: set WATERDROP_MEDIA or put it at ../shared/media")
+    results = evaluate.evaluate(media, unlabelled=args.all)
+    if args.json:
+        s = evaluate.summary(results)
+        s["per_clip"] = [r.to_dict() for r in results]
+        print(json.dumps(s))
+    else:
+        print(evaluate.format_report(results))
+    bad = [r.name for r in results if not r.ok]
+    if bad:
+        print(f"waterdrop: {len(bad)} labelled clip(s) wrong: {', '.join(bad)}", file=sys.stderr)
+    return 0

@@ -100,6 +100,15 @@ class ClipResult:
                 self.matched.append((g, onset, self.events[hit][0] - onset))
         self.false = [ev for k, ev in enumerate(self.events) if k not in used]
 
+    def to_dict(self) -> dict:
+        truth = None if self.truth is None else [{"gesture": g, "onset": o} for g, o in self.truth]
+        return {"clip": self.name, "kind": self.kind, "frames": self.frames,
+                "frames_with_hand": self.frames_with_hand, "ms_per_frame": round(self.ms_per_frame, 2),
+                "events": [{"t": t, "gesture": g} for t, g in self.events],
+                "expected": truth,
+                "latency_s": [{"gesture": g, "latency": round(lat, 3)} for g, _, lat in self.matched],
+                "ok": self.ok}
+
     @property
     def ok(self) -> bool:
         return self.truth is None or (not self.false and not self.missed)
@@ -209,6 +218,26 @@ def summary(results: list[ClipResult]) -> dict:
     return out
 
 
+def write_clip(name: str, out: str | Path, media: Path | None = None) -> Path:
+    """Writes one labelled composited clip as a 30 fps MJPG .avi (every frame intra-coded)."""
+    import cv2
+
+    media = media or media_dir()
+    if media is None:
+        raise OSError("shared media not found: set WATERDROP_MEDIA")
+    specs = {s.name: s for s in synthetic_specs()}
+    if name not in specs:
+        raise ValueError(f"unknown clip {name!r}; known: {', '.join(specs)}")
+    frames = make_synthetic(specs[name], media)
+    out = Path(out)
+    size = (frames[0].shape[1], frames[0].shape[0])
+    w = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"MJPG"), 30.0, size)
+    for f in frames:
+        w.write(f)
+    w.release()
+    return out
+
+
 def format_report(results: list[ClipResult]) -> str:
     lines = [f"{'clip':32s} {'kind':10s} {'hand':>9s} {'ms/f':>5s}  events -> verdict"]
     for r in results:
@@ -228,3 +257,13 @@ def format_report(results: list[ClipResult]) -> str:
                      f"(tp {d['tp']} fp {d['fp']} fn {d['fn']}); latency onset->event mean "
                      f"{f(d['latency_mean_s'], '.2f')} s max {f(d['latency_max_s'], '.2f')} s")
     return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    import argparse
+
+    ap = argparse.ArgumentParser(description="Write one of the labelled composited clips to a video file.")
+    ap.add_argument("clip", help="clip name, e.g. visit_wave_drag_push")
+    ap.add_argument("out", help="output .avi")
+    a = ap.parse_args()
+    print(write_clip(a.clip, a.out))

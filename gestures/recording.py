@@ -26,6 +26,12 @@ FORMAT = "waterdrop-landmarks"
 VERSION = 1
 
 
+def _umask() -> int:
+    m = os.umask(0)
+    os.umask(m)
+    return m
+
+
 class RecordingError(ValueError):
     """A malformed or truncated recording; the message names the file and line."""
 
@@ -68,6 +74,7 @@ class RecordingWriter:
         if self._f.closed:
             return
         self._f.close()
+        os.chmod(self._tmp, 0o666 & ~_umask())  # mkstemp makes it private; give it normal rights
         os.replace(self._tmp, self.path)
 
     def abort(self) -> None:
