@@ -54,9 +54,10 @@ def bench_config(width: int, height: int) -> RenderConfig:
     return replace(RenderConfig(), width=width, height=height, camera=cam, absorption=(2.0, 0.6, 0.4))
 
 
-def reference_config(rc: RenderConfig) -> RenderConfig:
-    """The same render with a fine march and many bisection steps."""
-    return replace(rc, step=0.1, bisection=24)
+def reference_config(rc: RenderConfig, fine_volume: bool = False) -> RenderConfig:
+    """The same render with a fine march and many bisection steps (and, with fine_volume, on a
+    grid of half the voxel size)."""
+    return replace(rc, step=0.1, bisection=24, voxel=rc.voxel * (0.5 if fine_volume else 1.0))
 
 
 def psnr(a: np.ndarray, b: np.ndarray) -> float:
@@ -90,7 +91,7 @@ def bench_rows(sizes=((640, 360), (1280, 720)), particles: int = 10000, frames: 
                "ms_raycast": round(float(np.median(ray)), 2),
                "frames": frames, "backend": backend.backend()}
         if reference:
-            ref = Renderer(reference_config(rc), spacing)
+            ref = Renderer(reference_config(rc), spacing, tiles=False)
             t0 = time.perf_counter()
             ref_img = ref.frame(pos, GLASS)
             row["ms_reference"] = round((time.perf_counter() - t0) * 1e3, 1)

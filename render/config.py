@@ -41,11 +41,11 @@ class RenderConfig:
     width: int = 640
     height: int = 360
     iso: float = 0.5  # iso level of the normalised density (1 = fluid interior)
-    voxel: float = 0.5  # voxel edge, in particle spacings
+    voxel: float = 1.0  # voxel edge, in particle spacings
     smoothing: float = 1.0  # Gaussian stamp sigma, in particle spacings
     max_grid: int = 128  # cap on the density grid's size per axis (voxels grow beyond it)
     step: float = 1.0  # ray-march step, in voxels
-    bisection: int = 5  # bisection steps towards the iso-surface
+    bisection: int = 2  # bisection steps towards the iso-surface
     refraction: str = "two_surface"  # "two_surface" (paper: back surface marched) | "single"
     absorption: tuple[float, float, float] = (0.0, 0.0, 0.0)  # Beer-Lambert, 1/m per RGB; 0 = off
     container: bool = True  # draw the container (glass/box)

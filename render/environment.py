@@ -107,8 +107,10 @@ def from_equirect(path: str, width: int) -> np.ndarray:
     img = _read_rgb(path, "environment.file")
     h, w = img.shape[:2]
     if abs(w - 2 * h) > max(2, w // 50):
-        raise RenderConfigError(f"environment.file: an equirectangular image is twice as wide as high, got {w}x{h}")
-    return cv2.resize(img, (width, width // 2), interpolation=cv2.INTER_AREA if w > width else cv2.INTER_LINEAR)
+        raise RenderConfigError(
+            f"environment.file: an equirectangular image is twice as wide as high, got {w}x{h}")
+    interp = cv2.INTER_AREA if w > width else cv2.INTER_LINEAR
+    return cv2.resize(img, (width, width // 2), interpolation=interp)
 
 
 def from_cubemap(paths: tuple[str, ...], width: int) -> np.ndarray:
@@ -150,3 +152,47 @@ def load(cfg: EnvironmentConfig) -> np.ndarray:
     if cfg.kind == "equirect":
         return from_equirect(cfg.files[0], cfg.resolution)
     return from_cubemap(cfg.files, cfg.resolution)
+
+
+def face_directions(face: int, n: int) -> np.ndarray:
+    """Unit directions of the n x n pixel centres of cube face `face` (OpenGL orientation)."""
+    c = (np.arange(n, dtype=np.float64) + 0.5) / n * 2.0 - 1.0
+    tc, sc = np.meshgrid(c, c, indexing="ij")  # rows follow t, columns follow s
+    one = np.ones_like(sc)
+    d = [
+        (one, -tc, -sc), (-one, -tc, sc), (sc, one, tc), (sc, -one, -tc), (sc, -tc, one), (-sc, -tc, -one),
+    ][face]
+    v = np.stack(d, axis=-1)
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def equirect_to_cube(env: np.ndarray, n: int) -> np.ndarray:
+    """Resample an equirectangular map into six n x n faces, shape (6, n, n, 3)."""
+    h, w = env.shape[:2]
+    # one column of wrap-around on each side so bilinear sampling has no seam at u = 0 / 1
+    padded = np.concatenate([env[:, -1:], env, env[:, :1]], axis=1)
+    faces = np.empty((6, n, n, 3), np.float32)
+    for f in range(6):
+        d = face_directions(f, n)
+        u = np.arctan2(d[..., 0], -d[..., 2]) / (2.0 * math.pi) + 0.5
+        v = np.arccos(np.clip(d[..., 1], -1.0, 1.0)) / math.pi
+        mx = (u * w - 0.5 + 1.0).astype(np.float32)
+        my = (v * h - 0.5).astype(np.float32)
+        faces[f] = cv2.remap(padded, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return faces
+
+
+def load_cube(cfg: EnvironmentConfig) -> np.ndarray:
+    """The scene's environment as six cube faces (6, n, n, 3) float32, n = resolution / 4: what
+    the ray tracer samples (no trigonometry per lookup)."""
+    n = max(16, cfg.resolution // 4)
+    if cfg.kind == "cubemap":
+        faces = [_read_rgb(p, f"environment.files[{i}]") for i, p in enumerate(cfg.files)]
+        for i, f in enumerate(faces):
+            if f.shape[0] != f.shape[1] or f.shape != faces[0].shape:
+                raise RenderConfigError(
+                    f"environment.files[{i}]: cube faces must be square and all the same size, "
+                    f"got {f.shape[1]}x{f.shape[0]} for {CUBE_FACES[i]}")
+        interp = cv2.INTER_AREA if faces[0].shape[0] > n else cv2.INTER_LINEAR
+        return np.stack([cv2.resize(f, (n, n), interpolation=interp) for f in faces]).astype(np.float32)
+    return equirect_to_cube(load(cfg), n)

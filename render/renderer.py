@@ -59,7 +59,8 @@ def container_args(container: dict | None) -> tuple:
 class Renderer:
     """Ray-traced water for one scene: `frame(positions, container)` -> (H, W, 3) uint8 RGB."""
 
-    def __init__(self, rc: RenderConfig, spacing: float) -> None:
+    def __init__(self, rc: RenderConfig, spacing: float, tiles: bool = True) -> None:
+        """tiles=False turns off the per-tile depth ranges (a slower check of that skipping)."""
         if not spacing > 0.0:
             raise ValueError(f"spacing: expected a particle spacing > 0 (m), got {spacing!r}")
         backend.init()
@@ -68,8 +69,8 @@ class Renderer:
         self.width, self.height = rc.width, rc.height
         self.timings = {"ms_volume": 0.0, "ms_raycast": 0.0}
 
-        env = environment.load(rc.environment)
-        self.env = ti.Vector.field(3, ti.f32, shape=env.shape[:2])
+        env = environment.load_cube(rc.environment)
+        self.env = ti.Vector.field(3, ti.f32, shape=env.shape[:3])
         self.env.from_numpy(env)
         self.bg = ti.Vector.field(3, ti.f32, shape=(self.height, self.width))
         g = rc.max_grid
@@ -83,8 +84,14 @@ class Renderer:
         self.occ = ti.field(ti.i8, shape=nb * nb * nb)
         self.weights = ti.field(ti.f32, shape=2 * volume.MAX_RADIUS + 1)
         self._weights_key = None
+        self.use_tiles = tiles
+        self.n_tiles = (-(-self.width // tracer.TILE)) * (-(-self.height // tracer.TILE))
+        self.tmin = ti.field(ti.f32, shape=self.n_tiles)
+        self.tmax = ti.field(ti.f32, shape=self.n_tiles)
         self.set_camera(rc.camera)
         self._plan = None
+        self._no_fluid = volume.plan_grid(np.zeros(3), np.zeros(3), self.spacing, rc.voxel, rc.smoothing,
+                                          rc.max_grid)
         # Compile now, so the first real frame is not slow.
         self.frame(np.zeros((0, 3), np.float32), None)
         s = self.spacing
@@ -95,6 +102,41 @@ class Renderer:
         c = self.camera
         tracer.bake_background(self.bg, self.env, self.width, self.height, c.fwd.astype(np.float32),
                                c.right.astype(np.float32), c.up.astype(np.float32), c.tan_half)
+        self._cam_args = tuple(v.astype(np.float32) for v in (c.eye, c.fwd, c.right, c.up))
+        self.bg_u8 = (np.clip(self.bg.to_numpy(), 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
+
+    def _screen_rect(self, corners: np.ndarray) -> tuple[int, int, int, int] | None:
+        """Pixel rectangle (x0, y0, x1, y1), end exclusive, covering world points; None if empty."""
+        c = self.camera
+        v = corners - c.eye
+        z = v @ c.fwd
+        if (z <= 1e-4).any():  # reaches behind the camera: the whole screen
+            return 0, 0, self.width, self.height
+        w, h = self.width, self.height
+        px = ((v @ c.right) / (z * c.tan_half * w / h) + 1.0) * 0.5 * w
+        py = (1.0 - (v @ c.up) / (z * c.tan_half)) * 0.5 * h
+        x0 = max(0, int(np.floor(px.min())) - 2)
+        x1 = min(w, int(np.ceil(px.max())) + 2)
+        y0 = max(0, int(np.floor(py.min())) - 2)
+        y1 = min(h, int(np.ceil(py.max())) + 2)
+        return (x0, y0, x1, y1) if x0 < x1 and y0 < y1 else None
+
+    def _container_corners(self, cargs) -> np.ndarray | None:
+        kind, pos, yaw, radius, height, size = cargs
+        if not self.rc.container or kind == tracer.KIND_NONE:
+            return None
+        if kind == tracer.KIND_GLASS:
+            lo = np.array([-radius, 0.0, -radius])
+            hi = np.array([radius, height, radius])
+        else:
+            hi = 0.5 * np.asarray(size)
+            lo = -hi
+        box = _corners(lo, hi)
+        if kind == tracer.KIND_BOX:  # world = R(yaw) local
+            cy, sy = np.cos(yaw), np.sin(yaw)
+            rot = np.array([[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]])
+            box = box @ rot.T
+        return box + np.asarray(pos)
 
     def build_volume(self, positions: np.ndarray) -> volume.GridPlan:
         """Density grid, gradient and block classes for these (checked) positions."""
@@ -131,25 +173,52 @@ class Renderer:
             out = np.empty((self.height, self.width, 3), np.uint8)
         elif out.shape != (self.height, self.width, 3) or out.dtype != np.uint8 or not out.flags.c_contiguous:
             raise ValueError(f"out: expected a contiguous ({self.height}, {self.width}, 3) uint8 array")
-        rc = self.rc
         t0 = time.perf_counter()
-        has_fluid = p.shape[0] > 0
-        if has_fluid:
+        rects = []
+        plan = self._no_fluid
+        if p.shape[0] > 0:
             plan = self.build_volume(p)
             self._plan = plan
+            self._tile_ranges(plan)
             ti.sync()
-        else:
-            plan = volume.plan_grid(np.zeros(3), np.zeros(3), self.spacing, rc.voxel, rc.smoothing, rc.max_grid)
+            far = plan.origin + (np.array(plan.dims) - 1) * plan.voxel
+            rects.append(self._screen_rect(_corners(plan.origin, far)))
         t1 = time.perf_counter()
-        c = self.camera
-        kind, cpos, cyaw, crad, cheight, csize = cargs
-        tracer.trace(out, self.bg, self.env, self.dens, self.grad, self.occ,
-                     self.width, self.height, c.eye.astype(np.float32), c.fwd.astype(np.float32),
-                     c.right.astype(np.float32), c.up.astype(np.float32), c.tan_half,
-                     int(has_fluid), plan.origin, plan.voxel, plan.dims, plan.blocks, rc.iso, rc.step,
-                     rc.bisection, rc.absorption, kind, cpos, cyaw, crad, cheight, csize,
-                     rc.refraction == "two_surface", rc.absorbs, rc.container)
-        ti.sync()
+        cc = self._container_corners(cargs)
+        if cc is not None:
+            rects.append(self._screen_rect(cc))
+        rects = [r for r in rects if r is not None]
+        np.copyto(out, self.bg_u8)
+        if rects:
+            rect = (min(r[0] for r in rects), min(r[1] for r in rects), max(r[2] for r in rects),
+                    max(r[3] for r in rects))
+            self._trace(out, p.shape[0] > 0, plan, cargs, rect)
         t2 = time.perf_counter()
         self.timings = {"ms_volume": (t1 - t0) * 1e3, "ms_raycast": (t2 - t1) * 1e3}
         return out
+
+    def _tile_ranges(self, plan: volume.GridPlan) -> None:
+        c = self.camera
+        if self.use_tiles:
+            tracer.clear_tiles(self.tmin, self.tmax, self.n_tiles, 0)
+            near = tracer.tile_ranges(self.occ, self.tmin, self.tmax, plan.blocks, plan.origin, plan.voxel,
+                                      self.width, self.height, *self._cam_args[:4], c.tan_half)
+            if not near:
+                return
+        tracer.clear_tiles(self.tmin, self.tmax, self.n_tiles, 1)
+
+    def _trace(self, out: np.ndarray, has_fluid: bool, plan: volume.GridPlan, cargs, rect) -> None:
+        rc = self.rc
+        kind, cpos, cyaw, crad, cheight, csize = cargs
+        tracer.trace(out, self.bg, self.env, self.dens, self.grad, self.occ, self.tmin, self.tmax,
+                     self.width, self.height, *self._cam_args, self.camera.tan_half,
+                     int(has_fluid), plan.origin, plan.voxel, plan.dims, plan.blocks, rc.iso, rc.step,
+                     rc.bisection, rc.absorption, kind, cpos, cyaw, crad, cheight, csize, rect,
+                     rc.refraction == "two_surface", rc.absorbs, rc.container)
+        ti.sync()
+
+
+def _corners(lo, hi) -> np.ndarray:
+    lo, hi = np.asarray(lo, np.float64), np.asarray(hi, np.float64)
+    return np.array([[(lo, hi)[i][0], (lo, hi)[j][1], (lo, hi)[k][2]]
+                     for i in (0, 1) for j in (0, 1) for k in (0, 1)])

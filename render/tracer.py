@@ -9,12 +9,10 @@ for absorption and for depth ordering against the container.
 """
 
 
-import math
-
 import taichi as ti
 
 from render.optics import ENTER_RATIO, LEAVE_RATIO, fresnel_exact, reflect, refract, schlick
-from render.volume import BLOCK, EMPTY, FULL, vidx
+from render.volume import BLOCK, EMPTY, FULL, MIXED, vidx
 
 INF = 1e30
 GLASS_RATIO = 1.0 / 1.5  # air into glass
@@ -23,26 +21,46 @@ GLASS_ABSORB = 25.0  # 1/m; makes grazing walls darker so the outline reads
 GLASS_TINT = (0.97, 0.99, 0.98)
 RIM = 0.003  # m: band at the glass's lip and the box's edges drawn as frosted
 KIND_NONE, KIND_GLASS, KIND_BOX = 0, 1, 2
+TILE = 8  # pixels per side of a screen tile holding a depth range of the fluid's surface
 
 
 @ti.func
 def env_lookup(env: ti.template(), d):
-    """Bilinear sample of the equirectangular map (row 0 looks up, centre column looks down -z)."""
-    eh, ew = env.shape[0], env.shape[1]
-    u = ti.atan2(d.x, -d.z) * (0.5 / math.pi) + 0.5
-    v = ti.acos(ti.min(ti.max(d.y, -1.0), 1.0)) * (1.0 / math.pi)
-    x = u * ew - 0.5
-    y = ti.min(ti.max(v * eh - 0.5, 0.0), eh - 1.0001)
-    x0 = ti.floor(x)
-    fx = x - x0
-    y0 = ti.floor(y)
-    fy = y - y0
-    ix0 = (ti.cast(x0, ti.i32) + ew) % ew
-    ix1 = (ix0 + 1) % ew
-    iy0 = ti.cast(y0, ti.i32)
-    iy1 = ti.min(iy0 + 1, eh - 1)
-    top = env[iy0, ix0] * (1.0 - fx) + env[iy0, ix1] * fx
-    bot = env[iy1, ix0] * (1.0 - fx) + env[iy1, ix1] * fx
+    """Bilinear sample of the cube map env (6, n, n) in direction d (OpenGL face orientation)."""
+    n = env.shape[1]
+    ax, ay, az = ti.abs(d.x), ti.abs(d.y), ti.abs(d.z)
+    face = 0
+    sc, tc, ma = 0.0, 0.0, 1.0
+    if ax >= ay and ax >= az:
+        ma = ax
+        tc = -d.y
+        if d.x > 0.0:
+            face, sc = 0, -d.z
+        else:
+            face, sc = 1, d.z
+    elif ay >= az:
+        ma = ay
+        sc = d.x
+        if d.y > 0.0:
+            face, tc = 2, d.z
+        else:
+            face, tc = 3, -d.z
+    else:
+        ma = az
+        tc = -d.y
+        if d.z > 0.0:
+            face, sc = 4, d.x
+        else:
+            face, sc = 5, -d.x
+    inv = 0.5 / ti.max(ma, 1e-12)
+    x = ti.min(ti.max((sc * inv + 0.5) * n - 0.5, 0.0), n - 1.0001)
+    y = ti.min(ti.max((tc * inv + 0.5) * n - 0.5, 0.0), n - 1.0001)
+    ix = ti.cast(x, ti.i32)
+    iy = ti.cast(y, ti.i32)
+    fx = x - ix
+    fy = y - iy
+    top = env[face, iy, ix] * (1.0 - fx) + env[face, iy, ix + 1] * fx
+    bot = env[face, iy + 1, ix] * (1.0 - fx) + env[face, iy + 1, ix + 1] * fx
     return top * (1.0 - fy) + bot * fy
 
 
@@ -116,6 +134,8 @@ def march(dens: ti.template(), occ: ti.template(), o, d, t0, t1, dims, blocks,
     skip = FULL if ti.static(leaving) else EMPTY
     t = t0
     before = t0  # last parameter known to be on the starting side
+    v_before = -1.0  # its density; -1 = not sampled (reached by a block jump)
+    v = 0.0
     found = 0
     while t <= t1:
         p = o + t * d
@@ -123,6 +143,7 @@ def march(dens: ti.template(), occ: ti.template(), o, d, t0, t1, dims, blocks,
         if occ[(b[0] * blocks[1] + b[1]) * blocks[2] + b[2]] == skip:
             te = block_exit(o, inv, b)
             before = ti.max(te, t)
+            v_before = -1.0
             t = before + 1e-3
         else:
             v = sample(dens, p, dims)
@@ -133,22 +154,33 @@ def march(dens: ti.template(), occ: ti.template(), o, d, t0, t1, dims, blocks,
                 found = 1
                 break
             before = t
+            v_before = v
             t += step
     tc = t
     if found:
         lo = before
         hi = t
+        v_lo = v_before
+        if v_lo < 0.0:
+            v_lo = sample(dens, o + lo * d, dims)
+        v_hi = v
         for _ in range(nbisect):
             m = 0.5 * (lo + hi)
-            inside = sample(dens, o + m * d, dims) >= iso
-            beyond = inside  # on the far side of the crossing
+            vm = sample(dens, o + m * d, dims)
+            beyond = vm >= iso  # on the far side of the crossing
             if ti.static(leaving):
-                beyond = not inside
+                beyond = vm < iso
             if beyond:
                 hi = m
+                v_hi = vm
             else:
                 lo = m
-        tc = 0.5 * (lo + hi)
+                v_lo = vm
+        # final secant step inside the bracket
+        f = 0.5
+        if ti.abs(v_hi - v_lo) > 1e-9:
+            f = ti.min(ti.max((iso - v_lo) / (v_hi - v_lo), 0.0), 1.0)
+        tc = lo + f * (hi - lo)
     return found, tc
 
 
@@ -348,6 +380,52 @@ def composite_container(env: ti.template(), o, d, behind, t_limit, kind, cpos,
 
 
 @ti.kernel
+def clear_tiles(tmin: ti.template(), tmax: ti.template(), n: ti.i32, everywhere: ti.i32):
+    for i in range(n):
+        tmin[i] = ti.select(everywhere, 0.0, INF)
+        tmax[i] = ti.select(everywhere, INF, -INF)
+
+
+@ti.kernel
+def tile_ranges(occ: ti.template(), tmin: ti.template(), tmax: ti.template(), blocks: ti.math.ivec3,
+                origin: ti.math.vec3, voxel: ti.f32, w: ti.i32, h: ti.i32, eye: ti.math.vec3,
+                fwd: ti.math.vec3, right: ti.math.vec3, up: ti.math.vec3, tan_half: ti.f32) -> ti.i32:
+    """Per screen tile, the range of ray distances (m) where the front surface can be.
+
+    The surface lies only in MIXED blocks (an EMPTY and a FULL block cannot touch: they would share
+    voxels), so each MIXED block's bounding sphere is projected onto the tiles it may cover.
+    Returns 1 when some block is too close to the camera to project (caller marks every tile)."""
+    tw = (w + TILE - 1) // TILE
+    th = (h + TILE - 1) // TILE
+    focal = 0.5 * h / tan_half
+    rad = 0.5 * ti.sqrt(3.0) * BLOCK * voxel * 1.001
+    near = 0
+    for bi, bj, bk in ti.ndrange(blocks[0], blocks[1], blocks[2]):
+        if occ[(bi * blocks[1] + bj) * blocks[2] + bk] == MIXED:
+            c = origin + (ti.Vector([bi, bj, bk], ti.f32) + 0.5) * (BLOCK * voxel)
+            v = c - eye
+            dist = v.norm()
+            z = v.dot(fwd)
+            if z <= 2.0 * rad:
+                near = 1
+            else:
+                px = (v.dot(right) / (z * tan_half * w / h) + 1.0) * 0.5 * w
+                py = (1.0 - v.dot(up) / (z * tan_half)) * 0.5 * h
+                # angular radius -> pixels, stretched for off-axis projection, generously rounded
+                stretch = (dist + rad) * (dist + rad) / ((z - rad) * (z - rad))
+                r = focal * rad / ti.sqrt(dist * dist - rad * rad) * stretch * 1.05 + 1.5
+                x0 = ti.max(ti.cast(ti.floor((px - r) / TILE), ti.i32), 0)
+                x1 = ti.min(ti.cast(ti.floor((px + r) / TILE), ti.i32), tw - 1)
+                y0 = ti.max(ti.cast(ti.floor((py - r) / TILE), ti.i32), 0)
+                y1 = ti.min(ti.cast(ti.floor((py + r) / TILE), ti.i32), th - 1)
+                for ty in range(y0, y1 + 1):
+                    for tx in range(x0, x1 + 1):
+                        ti.atomic_min(tmin[ty * tw + tx], dist - rad)
+                        ti.atomic_max(tmax[ty * tw + tx], dist + rad)
+    return near
+
+
+@ti.kernel
 def bake_background(bg: ti.template(), env: ti.template(), w: ti.i32, h: ti.i32, fwd: ti.math.vec3,
                     right: ti.math.vec3, up: ti.math.vec3, tan_half: ti.f32):
     for y, x in ti.ndrange(h, w):
@@ -356,15 +434,17 @@ def bake_background(bg: ti.template(), env: ti.template(), w: ti.i32, h: ti.i32,
 
 @ti.kernel
 def trace(out: ti.types.ndarray(dtype=ti.u8, ndim=3), bg: ti.template(), env: ti.template(),
-          dens: ti.template(), grad: ti.template(), occ: ti.template(),
-          w: ti.i32, h: ti.i32, eye: ti.math.vec3, fwd: ti.math.vec3, right: ti.math.vec3,
-          up: ti.math.vec3, tan_half: ti.f32,
+          dens: ti.template(), grad: ti.template(), occ: ti.template(), tmin: ti.template(),
+          tmax: ti.template(), w: ti.i32, h: ti.i32, eye: ti.math.vec3, fwd: ti.math.vec3,
+          right: ti.math.vec3, up: ti.math.vec3, tan_half: ti.f32,
           has_fluid: ti.i32, origin: ti.math.vec3, voxel: ti.f32, dims: ti.math.ivec3,
           blocks: ti.math.ivec3, iso: ti.f32, step: ti.f32, nbisect: ti.i32, absorption: ti.math.vec3,
           kind: ti.i32, cpos: ti.math.vec3, cyaw: ti.f32, crad: ti.f32, cheight: ti.f32,
-          csize: ti.math.vec3,
+          csize: ti.math.vec3, rect: ti.math.ivec4,
           two_surface: ti.template(), absorbs: ti.template(), container: ti.template()):
-    for y, x in ti.ndrange(h, w):
+    # Only pixels inside rect (x0, y0, x1, y1) can show fluid or container; the caller has
+    # copied the background everywhere else.
+    for y, x in ti.ndrange((rect[1], rect[3]), (rect[0], rect[2])):
         d = safe_dir(camera_ray(x, y, w, h, fwd, right, up, tan_half))
         col = bg[y, x]
         t_water = INF  # metres
@@ -372,6 +452,9 @@ def trace(out: ti.types.ndarray(dtype=ti.u8, ndim=3), bg: ti.template(), env: ti
             ov = (eye - origin) / voxel
             hi = ti.Vector([dims[0] - 1.0, dims[1] - 1.0, dims[2] - 1.0])
             t0, t1 = box_span(ov, d, hi)
+            tile = (y // TILE) * ((w + TILE - 1) // TILE) + x // TILE
+            t0 = ti.max(t0, tmin[tile] / voxel)
+            t1 = ti.min(t1, tmax[tile] / voxel)
             if t0 < t1:
                 found, th = march(dens, occ, ov, d, t0, t1, dims, blocks, iso, step, nbisect, False)
                 if found:

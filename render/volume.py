@@ -93,33 +93,55 @@ def splat(pos: ti.types.ndarray(dtype=ti.f32, ndim=2), n: ti.i32, counts: ti.tem
 @ti.kernel
 def blur(src: ti.template(), dst: ti.template(), weights: ti.template(), radius: ti.i32,
          dims: ti.math.ivec3, axis: ti.template(), scale: ti.f32):
-    """One pass of the separable stamp along `axis`; samples outside the grid count as 0."""
-    for i, j, k in ti.ndrange(dims[0], dims[1], dims[2]):
-        c = ti.Vector([i, j, k])
-        acc = 0.0
-        for r in range(-radius, radius + 1):
-            m = c[axis] + r
-            if 0 <= m < dims[axis]:
-                d = ti.Vector([c[0], c[1], c[2]])
-                d[axis] = m
-                acc += weights[r + radius] * ti.cast(src[vidx(d[0], d[1], d[2], dims)], ti.f32)
-        dst[vidx(i, j, k, dims)] = acc * scale
+    """One pass of the separable stamp along `axis`; samples outside the grid count as 0.
+
+    The parallel loop runs over (i, j) rows and the contiguous k axis is an inner serial loop,
+    which keeps index arithmetic out of the inner loop and lets it vectorise."""
+    stride = 1
+    if ti.static(axis == 0):
+        stride = dims[1] * dims[2]
+    elif ti.static(axis == 1):
+        stride = dims[2]
+    for ij in range(dims[0] * dims[1]):
+        i = ij // dims[1]
+        j = ij - i * dims[1]
+        row = ij * dims[2]
+        for k in range(dims[2]):
+            c = k
+            if ti.static(axis == 0):
+                c = i
+            elif ti.static(axis == 1):
+                c = j
+            lo = ti.max(-radius, -c)
+            hi = ti.min(radius, dims[axis] - 1 - c)
+            acc = 0.0
+            for r in range(lo, hi + 1):
+                acc += weights[r + radius] * ti.cast(src[row + k + r * stride], ti.f32)
+            dst[row + k] = acc * scale
 
 
 @ti.kernel
 def gradient(dens: ti.template(), grad: ti.template(), dims: ti.math.ivec3):
     """Central differences (one-sided at the border), per voxel."""
-    for i, j, k in ti.ndrange(dims[0], dims[1], dims[2]):
-        c = ti.Vector([i, j, k])
-        g = ti.Vector([0.0, 0.0, 0.0])
-        for a in ti.static(range(3)):
-            lo = ti.Vector([c[0], c[1], c[2]])
-            hi = ti.Vector([c[0], c[1], c[2]])
-            lo[a] = ti.max(c[a] - 1, 0)
-            hi[a] = ti.min(c[a] + 1, dims[a] - 1)
-            g[a] = (dens[vidx(hi[0], hi[1], hi[2], dims)] - dens[vidx(lo[0], lo[1], lo[2], dims)]) / ti.cast(
-                ti.max(hi[a] - lo[a], 1), ti.f32)
-        grad[vidx(i, j, k, dims)] = g
+    sx = dims[1] * dims[2]
+    sy = dims[2]
+    for ij in range(dims[0] * dims[1]):
+        i = ij // dims[1]
+        j = ij - i * dims[1]
+        row = ij * dims[2]
+        xm = ti.select(i > 0, sx, 0)
+        xp = ti.select(i < dims[0] - 1, sx, 0)
+        ym = ti.select(j > 0, sy, 0)
+        yp = ti.select(j < dims[1] - 1, sy, 0)
+        gx = 1.0 / ti.cast(ti.max((xm + xp) // sx, 1), ti.f32)
+        gy = 1.0 / ti.cast(ti.max((ym + yp) // sy, 1), ti.f32)
+        for k in range(dims[2]):
+            c = row + k
+            zm = ti.select(k > 0, 1, 0)
+            zp = ti.select(k < dims[2] - 1, 1, 0)
+            gz = 1.0 / ti.cast(ti.max(zm + zp, 1), ti.f32)
+            grad[c] = ti.Vector([(dens[c + xp] - dens[c - xm]) * gx, (dens[c + yp] - dens[c - ym]) * gy,
+                                 (dens[c + zp] - dens[c - zm]) * gz])
 
 
 @ti.kernel
@@ -130,13 +152,17 @@ def classify_blocks(dens: ti.template(), occ: ti.template(), dims: ti.math.ivec3
     for bi, bj, bk in ti.ndrange(blocks[0], blocks[1], blocks[2]):
         lo = 1e30
         hi = -1e30
-        for a, b, c in ti.ndrange(BLOCK + 1, BLOCK + 1, BLOCK + 1):
+        k0 = bk * BLOCK
+        k1 = ti.min(k0 + BLOCK, dims[2] - 1)
+        for a in range(BLOCK + 1):
             i = ti.min(bi * BLOCK + a, dims[0] - 1)
-            j = ti.min(bj * BLOCK + b, dims[1] - 1)
-            k = ti.min(bk * BLOCK + c, dims[2] - 1)
-            v = dens[vidx(i, j, k, dims)]
-            lo = ti.min(lo, v)
-            hi = ti.max(hi, v)
+            for b in range(BLOCK + 1):
+                j = ti.min(bj * BLOCK + b, dims[1] - 1)
+                row = (i * dims[1] + j) * dims[2]
+                for k in range(k0, k1 + 1):
+                    v = dens[row + k]
+                    lo = ti.min(lo, v)
+                    hi = ti.max(hi, v)
         s = MIXED
         if hi < iso:
             s = EMPTY
