@@ -1,0 +1,112 @@
+"""Wave and push classifiers on synthetic landmark trajectories (pure numpy, no MediaPipe)."""
+
+import numpy as np
+import pytest
+from gestures_hands import hand, push_fn, trajectory, wave_fn
+
+from gestures.classifiers import GestureClassifier, PushDetector, Sample, WaveDetector
+
+
+def events(traj):
+    g = GestureClassifier()
+    out = []
+    for t, hands in traj:
+        if hands:
+            out += [(round(t, 3), e) for e in g.update(t, hands[0])]
+    return out
+
+
+def names(traj):
+    return [e for _, e in events(traj)]
+
+
+@pytest.mark.parametrize("hz", [0.8, 1.5, 2.5])
+def test_wave_once_per_episode(hz):
+    ev = events(trajectory(wave_fn(hz, 0.8), 4.0))
+    assert [e for _, e in ev] == ["wave"]
+    # three reversals need 1.25 cycles after the onset at 0.3 s, plus the swing to confirm the last
+    assert 0.3 + 1.0 / hz <= ev[0][0] <= 0.3 + 1.6 / hz + 0.2
+
+
+def test_wave_is_distance_independent():
+    for pw in (35.0, 70.0, 140.0):
+        assert names(trajectory(wave_fn(1.5, 0.8, pw=pw), 3.0)) == ["wave"]
+
+
+@pytest.mark.parametrize("case", [
+    dict(hz=0.4, amp_pw=1.0),  # too slow
+    dict(hz=4.5, amp_pw=0.8),  # too fast
+    dict(hz=1.5, amp_pw=0.15),  # swing below half a palm width
+    dict(hz=1.5, amp_pw=1.0, vertical=True),
+    dict(hz=1.5, amp_pw=0.8, open_=False),  # a fist waving
+])
+def test_not_a_wave(case):
+    assert "wave" not in names(trajectory(wave_fn(**case), 4.0))
+
+
+def test_single_swipe_and_drift_are_not_waves():
+    swipe = lambda t: hand(150 + 300 * min(max((t - 0.5) / 0.5, 0), 1), 240, 60)  # noqa: E731
+    there_and_back = lambda t: hand(150 + 300 * min(max((t - 0.5) / 0.5, 0), 1)  # noqa: E731
+                                    - 300 * min(max((t - 2.0) / 0.5, 0), 1), 240, 60)
+    drift = lambda t: hand(100 + 120 * t, 240, 60)  # noqa: E731
+    for fn in (swipe, there_and_back, drift):
+        assert names(trajectory(fn, 3.5)) == []
+
+
+def test_new_episode_after_pause_fires_again():
+    f1, f2 = wave_fn(1.5, 0.8, start=0.3, stop=2.3), wave_fn(1.5, 0.8, start=4.0, stop=6.0)
+    traj = trajectory(lambda t: f1(t) if t < 3.0 else f2(t), 6.5)
+    assert names(traj) == ["wave", "wave"]
+
+
+def test_noisy_still_hand_gives_nothing():
+    rng = np.random.default_rng(1)
+    assert events(trajectory(lambda t: hand(320, 240, 60, noise=0.02, rng=rng), 6.0)) == []
+
+
+def test_push_fires_once():
+    ev = events(trajectory(push_fn(1.0, 1.7, 1.0, 1.5), 3.0))
+    assert [e for _, e in ev] == ["push"]
+    assert 1.0 < ev[0][0] <= 1.6  # recognised while the hand is still coming
+
+
+@pytest.mark.parametrize("fn", [
+    push_fn(1.0, 1.6, 0.8, 3.8),  # slow approach: 60 % over 3 s
+    push_fn(1.7, 1.0, 1.0, 1.5),  # pulling away
+    push_fn(1.0, 1.2, 1.0, 1.3),  # too small a change
+    push_fn(1.0, 1.7, 1.0, 1.5, drift_pw_s=4.0),  # mostly lateral motion
+])
+def test_not_a_push(fn):
+    assert "push" not in names(trajectory(fn, 3.0))
+
+
+def test_push_rearms_after_the_hand_is_still():
+    def size(t):  # 60 -> 90 px at 0.8-1.2 s, held, then 90 -> 135 px at 2.5-2.9 s
+        return 60 * np.interp(t, [0.8, 1.2, 2.5, 2.9], [1.0, 1.5, 1.5, 2.25])
+
+    assert names(trajectory(lambda t: hand(320, 240, size(t)), 4.0)) == ["push", "push"]
+    # without the rest in between it is one long push, one event
+    long = trajectory(lambda t: hand(320, 240, 60 * np.interp(t, [0.8, 2.0], [1.0, 2.4])), 3.0)
+    assert names(long) == ["push"]
+
+
+def test_push_needs_a_settled_track():
+    # the hand appears (first detections are small) and immediately grows: no push
+    traj = trajectory(push_fn(1.0, 1.6, 0.0, 0.3), 2.0)
+    assert names(traj) == []
+
+
+def test_gap_in_tracking_does_not_fake_a_push():
+    # lost for 0.2 s, found again 40 % larger (closer): not a push, the track starts anew
+    traj = trajectory(lambda t: hand(320, 240, 60 if t < 1.0 else 84), 3.0, gaps=((1.0, 1.2),))
+    assert names(traj) == []
+
+
+def test_detectors_on_raw_samples():
+    w = WaveDetector()
+    seen = [w.update(Sample(i / 30, 300 + 60 * np.sin(2 * np.pi * 1.5 * i / 30), 200, 80, True))
+            for i in range(90)]
+    assert any(seen)
+    p = PushDetector()
+    fired = [p.update(Sample(i / 30, 300, 200, 60 * (1 + max(0, i - 30) / 20), True)) for i in range(60)]
+    assert sum(fired) == 1

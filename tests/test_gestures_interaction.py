@@ -1,0 +1,126 @@
+"""Interaction state machine and hand -> container mapping (pure numpy)."""
+
+import math
+
+import numpy as np
+import pytest
+from gestures_hands import hand, push_fn, trajectory, wave_fn
+
+from gestures.interaction import ControlMapping, Interaction, MappingError
+
+
+def run(traj, **kw):
+    inter = Interaction(**kw)
+    return inter, [(t, inter.update(t, hs, frame=i)) for i, (t, hs) in enumerate(traj)]
+
+
+def visit(t):
+    """Wave 0.3-2.3 s, hold still, push at 3.5-3.9 s, hold."""
+    if t < 2.6:
+        return wave_fn(1.5, 0.8, pw=60, stop=2.3)(t)
+    return push_fn(1.0, 1.6, 3.5, 3.9, pw=60)(t)
+
+
+def test_wave_engages_push_releases_then_idle():
+    _, outs = run(trajectory(visit, 5.0))
+    evs = [(round(t, 2), e.gesture, o.state) for t, o in outs for e in o.events]
+    assert [(g, s) for _, g, s in evs] == [("wave", "engaged"), ("push", "released")]
+    states = [o.state for _, o in outs]
+    assert states[0] == "idle" and states[-1] == "idle"
+    t_push = evs[1][0]
+    # RELEASED is held for released_hold_s, then IDLE
+    assert all(o.state == "released" for t, o in outs if t_push <= t < t_push + 0.45)
+
+
+def test_lost_hand_ends_engagement():
+    _, outs = run(trajectory(wave_fn(1.5, 0.8), 6.0, gaps=((2.5, 6.0),)))
+    state_at = {round(t, 2): o.state for t, o in outs}
+    assert state_at[2.4] == "engaged"
+    assert state_at[3.5] == "engaged"  # 1.0 s without a hand: still engaged
+    assert state_at[4.2] in ("released", "idle")  # > 1.5 s: ended
+    assert not any(o.events for t, o in outs if t > 2.5)
+
+
+def test_push_without_engagement_changes_nothing():
+    _, outs = run(trajectory(push_fn(1.0, 1.7, 1.0, 1.5), 3.0))
+    assert [e.gesture for _, o in outs for e in o.events] == ["push"]
+    assert all(o.state == "idle" and o.control.target is None for _, o in outs)
+
+
+def test_control_is_mirrored_and_speed_limited():
+    m = ControlMapping(x_range=(-0.3, 0.3), y_range=(0.0, 0.2), z=0.1, max_speed=0.5, active=(0.0, 1.0))
+    # hand on the image's left = the visitor's right in a selfie view = scene +x
+    assert m.target(np.array([0.0, 0.5]))[0] == pytest.approx(0.3)
+    assert m.target(np.array([1.0, 0.5]))[0] == pytest.approx(-0.3)
+    assert m.target(np.array([0.5, 0.0]))[1] == pytest.approx(0.2)  # image top = scene up
+    assert m.target(np.array([0.5, 0.5]))[2] == pytest.approx(0.1)
+
+    def fn(t):  # wave to engage, then jump to the far left of the image
+        return wave_fn(1.5, 0.8, pw=60, stop=2.3)(t) if t < 2.6 else hand(40, 240, 60)
+
+    _, outs = run(trajectory(fn, 5.0), mapping=m)
+    tgts = [(t, np.array(o.control.target)) for t, o in outs if o.control.target is not None]
+    assert tgts, "engaged frames carry a target"
+    steps = [np.linalg.norm(b - a) / (tb - ta) for (ta, a), (tb, b) in zip(tgts, tgts[1:], strict=False)]
+    assert max(steps) <= 0.5 + 1e-9
+    assert tgts[-1][1][0] > 0.2  # reached the +x side in the end
+    for _, o in outs:
+        if o.control.target is not None:
+            assert np.linalg.norm(o.control.velocity) <= 0.5 + 1e-9
+
+
+def test_force_follows_hand_motion():
+    m = ControlMapping(force_gain=10.0, active=(0.0, 1.0))
+    _, outs = run(trajectory(wave_fn(1.5, 0.8, pw=60), 3.0), mapping=m)
+    forces = [np.array(o.control.force) for _, o in outs if o.state == "engaged"]
+    assert max(np.abs(f[0]) for f in forces) > 0.1
+    assert all(f[2] == 0.0 for f in forces)
+    assert all(np.allclose(o.control.force, 0) for _, o in outs if o.state != "engaged")
+
+
+def test_engaged_hand_keeps_control_when_a_bigger_hand_appears():
+    def fn(t):
+        return wave_fn(1.5, 0.8, pw=50, cx=200)(t)
+
+    traj = trajectory(fn, 4.0)
+    for t, hs in traj:
+        if t > 2.5:
+            hs.append(hand(500, 200, 110))  # someone closer to the camera walks in
+    _, outs = run(traj)
+    late = [o for t, o in outs if t > 2.6]
+    assert all(o.state == "engaged" for o in late)
+    assert all(o.hand.palm_width < 80 for o in late)
+
+
+def test_idle_follows_the_largest_hand():
+    traj = [(i / 30, [hand(200, 240, 40), hand(450, 240, 90)]) for i in range(10)]
+    _, outs = run(traj)
+    assert outs[-1][1].hand.palm_width > 80
+
+
+def test_mapping_from_dict_and_errors():
+    m = ControlMapping.from_dict({"x_range": [-0.2, 0.25], "y_range": [0, 0.1], "z": 0.05, "max_speed": 2,
+                                  "force_gain": 3.0, "active": [0.1, 0.9], "home": [0, 0, 0]})
+    assert m.x_range == (-0.2, 0.25) and m.max_speed == 2.0 and m.home == (0.0, 0.0, 0.0)
+    assert ControlMapping.from_dict({}) == ControlMapping()
+    bad = [({"x_rang": [0, 1]}, "gestures.x_rang"), ({"x_range": [1, 0]}, "gestures.x_range"),
+           ({"y_range": 3}, "gestures.y_range"), ({"max_speed": 0}, "gestures.max_speed"),
+           ({"z": "up"}, "gestures.z"), ({"force_gain": -1}, "gestures.force_gain"),
+           ({"active": [0.5, 1.5]}, "gestures.active"), ({"home": [0, 1]}, "gestures.home"),
+           ({"z": math.nan}, "gestures.z"), ({"max_speed": True}, "gestures.max_speed")]
+    for d, key in bad:
+        with pytest.raises(MappingError, match=key.replace(".", r"\.")):
+            ControlMapping.from_dict(d)
+
+
+def test_pure_layer_imports_no_heavy_modules():
+    import subprocess
+    import sys
+
+    code = ("import sys, gestures, gestures.interaction, gestures.classifiers, gestures.recording, "
+            "gestures.filters, gestures.config\n"
+            "bad = [m for m in ('cv2', 'mediapipe', 'taichi') if m in sys.modules]\n"
+            "assert not bad, bad")
+    from pathlib import Path
+
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=Path(__file__).resolve().parents[1])
