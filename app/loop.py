@@ -235,10 +235,14 @@ class Kiosk:
             while frames is None or self.summary.frames < frames:
                 if not self.step():
                     break
-        finally:
-            self.feed.close()
-            if self.sink is not None:
-                self.sink.close()
+        except KeyboardInterrupt:
+            # Stopping the kiosk by hand is a normal end: keep what was written.
+            self._finish()
+            raise
+        except BaseException:
+            self.feed.close()  # the caller decides what happens to a half-written output
+            raise
+        self._finish()
         s = self.summary
         s.dropped = self.pacer.dropped
         s.reconnects = getattr(self.feed, "reconnects", 0)
@@ -246,6 +250,11 @@ class Kiosk:
         return s
 
     # --- helpers ------------------------------------------------------------------------------
+
+    def _finish(self) -> None:
+        self.feed.close()
+        if self.sink is not None:
+            self.sink.close()
 
     def _wait_until_due(self, t_src: float) -> None:
         now = self._clock()

@@ -1,0 +1,133 @@
+"""Kiosk behaviour with the real simulation: a camera lost mid-run (the loop keeps simulating and
+rendering, shows a notice, and resumes), and a simulation failure (logged, scene reset, go on)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from app import scene as scenes
+from app.feed import Feed
+from app.loop import Kiosk
+from app.pacing import Pacer
+from gestures.interaction import Interaction
+from gestures.types import Frame
+
+ROOT = Path(__file__).resolve().parent.parent
+RECORDING = ROOT / "recordings" / "visit_wave_drag_push.jsonl"
+
+TINY = """
+[scene]
+extends = "kiosk-cpu"
+name = "kiosk-tiny"
+[fluid]
+spacing = 0.016
+[[fluid.cylinder]]
+center = [0.0, 0.008, 0.0]
+radius = 0.06
+height = 0.1
+"""
+
+
+class Clock:
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def __call__(self) -> float:
+        return self.t
+
+    def sleep(self, s: float) -> None:
+        self.t += max(s, 0.0)
+
+
+class Camera:
+    """A live camera on the shared clock that raises after `fail_after` frames."""
+
+    is_live = True
+    fps = 30.0
+
+    def __init__(self, clock: Clock, fail_after: int | None) -> None:
+        self.clock, self.fail_after = clock, fail_after
+
+    def __iter__(self):
+        i = 0
+        while self.fail_after is None or i < self.fail_after:
+            self.clock.sleep(1 / 30)
+            yield Frame(index=i, t=self.clock(), image=None, hands=[])
+            i += 1
+        raise OSError("camera unplugged")
+
+    def close(self) -> None:
+        pass
+
+
+class HudSpy:
+    def __init__(self) -> None:
+        self.lines: list[list[str]] = []
+
+    def __call__(self, img, lines, skeleton, hint):
+        self.lines.append(list(lines))
+        return img
+
+
+class Picture:
+    """Stands in for the renderer: one small image per frame (the HUD needs something to draw on)."""
+
+    def frame(self, positions, container):
+        assert np.isfinite(positions).all()
+        return np.zeros((9, 16, 3), np.uint8)
+
+
+def test_camera_loss_keeps_the_scene_running_and_recovers(tmp_path):
+    import sim
+
+    path = tmp_path / "tiny.toml"
+    path.write_text(TINY)
+    sc = scenes.load(str(path))
+    fluid = sim.build(sc.physics())
+    clock = Clock()
+    tries = {"n": 0}
+
+    def open_camera():
+        tries["n"] += 1
+        if tries["n"] == 1:
+            return Camera(clock, fail_after=10)
+        if tries["n"] == 2:
+            raise OSError("cannot open camera 0")
+        return Camera(clock, fail_after=None)
+
+    feed = Feed(open_camera, live=True, retry=1.0, threaded=False, clock=clock, sleep=clock.sleep)
+    hud = HudSpy()
+    kiosk = Kiosk(fluid=fluid, feed=feed, make_interaction=lambda: Interaction(sc.control_mapping()),
+                  pacer=Pacer(fps=30.0, fixed=1.0), renderer=Picture(), hud=hud, clock=clock,
+                  sleep=clock.sleep)
+    summary = kiosk.run(frames=120)
+    assert summary.frames == 120 and summary.reconnects == 1 and summary.resets == 0
+    lost = [r for r in summary.records if r.index < 0]
+    assert 50 <= len(lost) <= 65  # ~2 s of empty frames: one failed retry, then the camera is back
+    # The water kept moving in simulated time while the camera was gone, at the nominal rate.
+    assert summary.sim_time > 3.5
+    assert all(b.sim_time > a.sim_time for a, b in zip(summary.records, summary.records[1:], strict=False))
+    assert any("camera lost" in line for lines in hud.lines for line in lines)
+    assert not any("camera lost" in line for line in hud.lines[-1])  # resumed: notice gone
+    assert summary.records[-1].index >= 0
+
+
+def test_simulation_failure_resets_the_scene_and_the_loop_goes_on(tmp_path):
+    # A fixed time step just inside the limit of water at rest: as soon as the water moves, the
+    # limit drops below it and the simulation raises SimError half way through a frame.
+    path = tmp_path / "unstable.toml"
+    path.write_text(TINY + '\n[physics]\ndt = 0.0018\n')
+    out = tmp_path / "out.mp4"
+    r = subprocess.run([sys.executable, "-m", "app", "run", "--scene", str(path), "--source", str(RECORDING),
+                        "--out", str(out), "--size", "32x18", "--frames", "6", "--json", "--no-window"],
+                       cwd=ROOT, capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0, r.stderr[-2000:]
+    s = json.loads(r.stdout)
+    assert s["frames"] == 6 and s["resets"] >= 1  # every frame made it out
+    assert r.stderr.count("simulation failed") == s["resets"] and "scene reset" in r.stderr
+    assert out.is_file()
