@@ -65,7 +65,7 @@ class RecordingWriter:
         if not t > self._last_t:
             raise ValueError(f"recording times must increase (frame {index}: {t} after {self._last_t})")
         self._last_t = t
-        line = {"frame": int(index), "t": round(float(t), 6), "hands": [h.to_dict() for h in hands]}
+        line = {"frame": int(index), "t": float(t), "hands": [h.to_dict() for h in hands]}
         self._f.write(json.dumps(line, separators=(",", ":")) + "\n")
         self.frames += 1
 

@@ -1,0 +1,87 @@
+"""Tracker and classifiers on real footage from the shared media (MediaPipe; skipped without media).
+
+`pytest tests/test_gestures_media.py -rP` prints the per-clip table with precision, recall and
+latency (the same as `python -m app gestures --report`).
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from gestures import evaluate
+
+
+@pytest.fixture(scope="module")
+def media():
+    m = evaluate.media_dir()
+    if m is None:
+        pytest.skip("shared media not found (../shared/media or $WATERDROP_MEDIA)")
+    return m
+
+
+@pytest.fixture(scope="module")
+def results(media):
+    return {r.name: r for r in evaluate.evaluate(media)}
+
+
+def test_tracker_matches_mediapipe_reference(media):
+    from gestures.sources import open_source
+    from gestures.tracker import HandTracker
+
+    ref = np.array(json.loads((media / "clips" / "tfjs__asl_hand.full.json").read_text()))
+    errs = []
+    clip = media / "clips" / "tfjs__asl_hand.25fps.mp4"
+    with open_source(str(clip)) as src, HandTracker(num_hands=1) as tr:
+        assert tr.api == "tasks"
+        for fr in src:
+            hands = tr.observe(fr)
+            assert len(hands) == 1, f"frame {fr.index}: {len(hands)} hands"
+            errs.append(np.linalg.norm(hands[0].pixels - ref[fr.index, :, :2], axis=1))
+    errs = np.array(errs)
+    print(f"tracker vs tfjs reference: {errs.shape[0]} frames, mean {errs.mean():.3f} px, "
+          f"p95 {np.percentile(errs, 95):.3f} px, max {errs.max():.2f} px")
+    assert errs.shape[0] == ref.shape[0]
+    assert errs.mean() <= 1.0
+
+
+def test_tracker_is_deterministic(media):
+    from gestures.sources import open_source
+    from gestures.tracker import HandTracker
+
+    def landmarks():
+        with open_source(str(media / "derived" / "synth_wave_1p5hz.avi")) as src, HandTracker() as tr:
+            frames = [fr for fr, _ in zip(src, range(20), strict=False)]
+            return [np.concatenate([h.landmarks for h in tr.observe(fr)]) for fr in frames]
+
+    a, b = landmarks(), landmarks()
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+
+
+def test_derived_clips(results):
+    wave, push = results["synth_wave_1p5hz.avi"], results["synth_push_zoom1to2.2.avi"]
+    assert [g for _, g in wave.events] == ["wave"]
+    assert [g for _, g in push.events] == ["push"]
+    assert wave.frames_with_hand == wave.frames and push.frames_with_hand == push.frames
+
+
+def test_asl_negatives(results):
+    neg = [r for r in results.values() if r.kind == "negative"]
+    assert len(neg) == 19
+    fired = [(r.name, r.events) for r in neg if r.events]
+    assert sum(len(e) for _, e in fired) <= 1, fired
+
+
+def test_composited_clips(results):
+    syn = [r for r in results.values() if r.kind == "synthetic"]
+    wrong = [(r.name, r.events, r.truth) for r in syn if not r.ok]
+    assert not wrong, wrong
+
+
+def test_report(results):
+    rs = list(results.values())
+    print("\n" + evaluate.format_report(rs))
+    s = evaluate.summary(rs)
+    assert s["wave"]["recall"] >= 0.9 and s["wave"]["precision"] >= 0.9
+    assert s["push"]["recall"] >= 0.9 and s["push"]["precision"] >= 0.9
+    assert s["wave"]["latency_max_s"] < 2.5 and s["push"]["latency_max_s"] < 1.0
