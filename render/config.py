@@ -35,6 +35,10 @@ class EnvironmentConfig:
     files: tuple[str, ...] = ()  # cubemap: six images (+x, -x, +y, -y, +z, -z); equirect: one
     resolution: int = 1024  # width of the equirectangular map the environment is baked into
 
+    def __post_init__(self) -> None:
+        n = math.sqrt(sum(x * x for x in self.sun_direction)) or 1.0
+        self.sun_direction = tuple(x / n for x in self.sun_direction)
+
 
 @dataclass
 class RenderConfig:

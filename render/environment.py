@@ -68,7 +68,8 @@ def procedural(cfg: EnvironmentConfig) -> np.ndarray:
     sky = sky + (np.array([0.97, 0.97, 0.98]) - sky) * (0.85 * cover)[..., None]
     cos_sun = np.clip((d * sun).sum(-1), -1.0, 1.0)
     ang = np.arccos(cos_sun)
-    disk = np.clip((math.radians(1.3) - ang) / math.radians(0.3), 0.0, 1.0)
+    size = max(math.radians(1.3), 1.5 * math.pi / h)  # never smaller than the map's pixels
+    disk = np.clip((size - ang) / (0.25 * size), 0.0, 1.0)
     glow = 0.35 * np.exp(-ang / 0.12) + 0.12 * np.exp(-ang / 0.6)
     sky = sky + np.array([1.0, 0.9, 0.7]) * glow[..., None]
     sky = sky + (np.array([1.0, 0.98, 0.92]) - sky) * disk[..., None]

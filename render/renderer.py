@@ -70,24 +70,24 @@ class Renderer:
         self.timings = {"ms_volume": 0.0, "ms_raycast": 0.0}
 
         env = environment.load_cube(rc.environment)
-        self.env = ti.Vector.field(3, ti.f32, shape=env.shape[:3])
+        self.env = ti.Vector.ndarray(3, ti.f32, shape=env.shape[:3])
         self.env.from_numpy(env)
-        self.bg = ti.Vector.field(3, ti.f32, shape=(self.height, self.width))
+        self.bg = ti.Vector.ndarray(3, ti.f32, shape=(self.height, self.width))
         g = rc.max_grid
         cells = g * g * g
         nb = -(-g // volume.BLOCK)
-        self.counts = ti.field(ti.i32, shape=cells)
-        self.tmp_a = ti.field(ti.f32, shape=cells)
-        self.tmp_b = ti.field(ti.f32, shape=cells)
-        self.dens = ti.field(ti.f32, shape=cells)
-        self.grad = ti.Vector.field(3, ti.f32, shape=cells)
-        self.occ = ti.field(ti.i8, shape=nb * nb * nb)
-        self.weights = ti.field(ti.f32, shape=2 * volume.MAX_RADIUS + 1)
+        self.counts = ti.ndarray(ti.i32, shape=cells)
+        self.tmp_a = ti.ndarray(ti.f32, shape=cells)
+        self.tmp_b = ti.ndarray(ti.f32, shape=cells)
+        self.dens = ti.ndarray(ti.f32, shape=cells)
+        self.grad = ti.Vector.ndarray(3, ti.f32, shape=cells)
+        self.occ = ti.ndarray(ti.i8, shape=nb * nb * nb)
+        self.weights = ti.ndarray(ti.f32, shape=2 * volume.MAX_RADIUS + 1)
         self._weights_key = None
         self.use_tiles = tiles
         self.n_tiles = (-(-self.width // tracer.TILE)) * (-(-self.height // tracer.TILE))
-        self.tmin = ti.field(ti.f32, shape=self.n_tiles)
-        self.tmax = ti.field(ti.f32, shape=self.n_tiles)
+        self.tmin = ti.ndarray(ti.f32, shape=self.n_tiles)
+        self.tmax = ti.ndarray(ti.f32, shape=self.n_tiles)
         self.set_camera(rc.camera)
         self._plan = None
         self._no_fluid = volume.plan_grid(np.zeros(3), np.zeros(3), self.spacing, rc.voxel, rc.smoothing,
@@ -160,6 +160,18 @@ class Renderer:
         volume.classify_blocks(self.dens, self.occ, dims, plan.blocks, rc.iso)
         return plan
 
+    def probe(self, x: int, y: int) -> tuple[bool, np.ndarray, np.ndarray]:
+        """The last frame's front-surface hit under pixel (x, y): (found, point m, unit normal)."""
+        if self._plan is None:
+            return False, np.zeros(3), np.zeros(3)
+        plan, rc = self._plan, self.rc
+        res = ti.ndarray(ti.f32, shape=7)
+        tracer.probe(res, x, y, self.dens, self.grad, self.occ, self.width, self.height, *self._cam_args,
+                     self.camera.tan_half, plan.origin, plan.voxel, plan.dims, plan.blocks, rc.iso, rc.step,
+                     rc.bisection)
+        r = res.to_numpy()
+        return bool(r[0] > 0.5), r[1:4].astype(np.float64), r[4:7].astype(np.float64)
+
     def density(self) -> np.ndarray:
         """The last frame's density grid as (nx, ny, nz) (for tests and inspection)."""
         d = self._plan.dims
@@ -176,6 +188,7 @@ class Renderer:
         t0 = time.perf_counter()
         rects = []
         plan = self._no_fluid
+        self._plan = None
         if p.shape[0] > 0:
             plan = self.build_volume(p)
             self._plan = plan

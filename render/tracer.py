@@ -12,7 +12,7 @@ for absorption and for depth ordering against the container.
 import taichi as ti
 
 from render.optics import ENTER_RATIO, LEAVE_RATIO, fresnel_exact, reflect, refract, schlick
-from render.volume import BLOCK, EMPTY, FULL, MIXED, vidx
+from render.volume import B1, BLOCK, EMPTY, F1, FULL, MIXED, V1, vidx
 
 INF = 1e30
 GLASS_RATIO = 1.0 / 1.5  # air into glass
@@ -21,6 +21,9 @@ GLASS_ABSORB = 25.0  # 1/m; makes grazing walls darker so the outline reads
 GLASS_TINT = (0.97, 0.99, 0.98)
 RIM = 0.003  # m: band at the glass's lip and the box's edges drawn as frosted
 KIND_NONE, KIND_GLASS, KIND_BOX = 0, 1, 2
+V2 = ti.types.ndarray(dtype=ti.math.vec3, ndim=2)
+V3 = ti.types.ndarray(dtype=ti.math.vec3, ndim=3)
+U3 = ti.types.ndarray(dtype=ti.u8, ndim=3)
 TILE = 8  # pixels per side of a screen tile holding a depth range of the fluid's surface
 
 
@@ -380,14 +383,16 @@ def composite_container(env: ti.template(), o, d, behind, t_limit, kind, cpos,
 
 
 @ti.kernel
-def clear_tiles(tmin: ti.template(), tmax: ti.template(), n: ti.i32, everywhere: ti.i32):
+def clear_tiles(tmin: F1, tmax: F1, n: ti.i32,
+                everywhere: ti.i32):
     for i in range(n):
         tmin[i] = ti.select(everywhere, 0.0, INF)
         tmax[i] = ti.select(everywhere, INF, -INF)
 
 
 @ti.kernel
-def tile_ranges(occ: ti.template(), tmin: ti.template(), tmax: ti.template(), blocks: ti.math.ivec3,
+def tile_ranges(occ: B1, tmin: F1, tmax: F1,
+                blocks: ti.math.ivec3,
                 origin: ti.math.vec3, voxel: ti.f32, w: ti.i32, h: ti.i32, eye: ti.math.vec3,
                 fwd: ti.math.vec3, right: ti.math.vec3, up: ti.math.vec3, tan_half: ti.f32) -> ti.i32:
     """Per screen tile, the range of ray distances (m) where the front surface can be.
@@ -426,16 +431,15 @@ def tile_ranges(occ: ti.template(), tmin: ti.template(), tmax: ti.template(), bl
 
 
 @ti.kernel
-def bake_background(bg: ti.template(), env: ti.template(), w: ti.i32, h: ti.i32, fwd: ti.math.vec3,
+def bake_background(bg: V2, env: V3, w: ti.i32, h: ti.i32, fwd: ti.math.vec3,
                     right: ti.math.vec3, up: ti.math.vec3, tan_half: ti.f32):
     for y, x in ti.ndrange(h, w):
         bg[y, x] = env_lookup(env, camera_ray(x, y, w, h, fwd, right, up, tan_half))
 
 
 @ti.kernel
-def trace(out: ti.types.ndarray(dtype=ti.u8, ndim=3), bg: ti.template(), env: ti.template(),
-          dens: ti.template(), grad: ti.template(), occ: ti.template(), tmin: ti.template(),
-          tmax: ti.template(), w: ti.i32, h: ti.i32, eye: ti.math.vec3, fwd: ti.math.vec3,
+def trace(out: U3, bg: V2, env: V3, dens: F1, grad: V1, occ: B1, tmin: F1, tmax: F1,
+          w: ti.i32, h: ti.i32, eye: ti.math.vec3, fwd: ti.math.vec3,
           right: ti.math.vec3, up: ti.math.vec3, tan_half: ti.f32,
           has_fluid: ti.i32, origin: ti.math.vec3, voxel: ti.f32, dims: ti.math.ivec3,
           blocks: ti.math.ivec3, iso: ti.f32, step: ti.f32, nbisect: ti.i32, absorption: ti.math.vec3,
@@ -466,3 +470,27 @@ def trace(out: ti.types.ndarray(dtype=ti.u8, ndim=3), bg: ti.template(), env: ti
                 col = composite_container(env, eye, d, col, t_water, kind, cpos, cyaw, crad, cheight, csize)
         for c in ti.static(range(3)):
             out[y, x, c] = ti.cast(ti.min(ti.max(col[c], 0.0), 1.0) * 255.0 + 0.5, ti.u8)
+
+
+@ti.kernel
+def probe(res: F1, x: ti.i32, y: ti.i32, dens: F1, grad: V1, occ: B1, w: ti.i32, h: ti.i32,
+          eye: ti.math.vec3, fwd: ti.math.vec3, right: ti.math.vec3, up: ti.math.vec3, tan_half: ti.f32,
+          origin: ti.math.vec3, voxel: ti.f32, dims: ti.math.ivec3, blocks: ti.math.ivec3, iso: ti.f32,
+          step: ti.f32, nbisect: ti.i32):
+    """Front-surface hit of pixel (x, y): res = [found, point (m, 3), normal facing the camera (3)]."""
+    for _ in range(1):
+        d = safe_dir(camera_ray(x, y, w, h, fwd, right, up, tan_half))
+        ov = (eye - origin) / voxel
+        hi = ti.Vector([dims[0] - 1.0, dims[1] - 1.0, dims[2] - 1.0])
+        t0, t1 = box_span(ov, d, hi)
+        res[0] = 0.0
+        if t0 < t1:
+            found, th = march(dens, occ, ov, d, t0, t1, dims, blocks, iso, step, nbisect, False)
+            if found:
+                p = ov + th * d
+                n = surface_normal(grad, p, dims, d)
+                q = origin + p * voxel
+                res[0] = 1.0
+                for k in ti.static(range(3)):
+                    res[1 + k] = q[k]
+                    res[4 + k] = n[k]

@@ -21,6 +21,12 @@ EMPTY, MIXED, FULL = 0, 1, 2
 FIXED_ONE = 32  # fixed-point unit of one particle's weight per axis (32^3 per particle in all)
 MAX_RADIUS = 64  # largest blur radius, in voxels
 
+# Array types of the kernels' arguments (ndarrays: the kernels compile once, whatever the sizes).
+F1 = ti.types.ndarray(dtype=ti.f32, ndim=1)
+I1 = ti.types.ndarray(dtype=ti.i32, ndim=1)
+B1 = ti.types.ndarray(dtype=ti.i8, ndim=1)
+V1 = ti.types.ndarray(dtype=ti.math.vec3, ndim=1)
+
 
 @dataclass
 class GridPlan:
@@ -65,13 +71,13 @@ def vidx(i, j, k, dims):
 
 
 @ti.kernel
-def clear_counts(counts: ti.template(), total: ti.i32):
+def clear_counts(counts: I1, total: ti.i32):
     for i in range(total):
         counts[i] = 0
 
 
 @ti.kernel
-def splat(pos: ti.types.ndarray(dtype=ti.f32, ndim=2), n: ti.i32, counts: ti.template(),
+def splat(pos: ti.types.ndarray(dtype=ti.f32, ndim=2), n: ti.i32, counts: I1,
           origin: ti.math.vec3, inv_voxel: ti.f32, dims: ti.math.ivec3):
     for p in range(n):
         q = (ti.Vector([pos[p, 0], pos[p, 1], pos[p, 2]]) - origin) * inv_voxel
@@ -91,7 +97,8 @@ def splat(pos: ti.types.ndarray(dtype=ti.f32, ndim=2), n: ti.i32, counts: ti.tem
 
 
 @ti.kernel
-def blur(src: ti.template(), dst: ti.template(), weights: ti.template(), radius: ti.i32,
+def blur(src: ti.types.ndarray(ndim=1), dst: F1, weights: F1,
+         radius: ti.i32,
          dims: ti.math.ivec3, axis: ti.template(), scale: ti.f32):
     """One pass of the separable stamp along `axis`; samples outside the grid count as 0.
 
@@ -121,7 +128,8 @@ def blur(src: ti.template(), dst: ti.template(), weights: ti.template(), radius:
 
 
 @ti.kernel
-def gradient(dens: ti.template(), grad: ti.template(), dims: ti.math.ivec3):
+def gradient(dens: F1, grad: V1,
+             dims: ti.math.ivec3):
     """Central differences (one-sided at the border), per voxel."""
     sx = dims[1] * dims[2]
     sy = dims[2]
@@ -145,7 +153,8 @@ def gradient(dens: ti.template(), grad: ti.template(), dims: ti.math.ivec3):
 
 
 @ti.kernel
-def classify_blocks(dens: ti.template(), occ: ti.template(), dims: ti.math.ivec3, blocks: ti.math.ivec3,
+def classify_blocks(dens: F1, occ: B1,
+                    dims: ti.math.ivec3, blocks: ti.math.ivec3,
                     iso: ti.f32):
     """A block spans voxels BLOCK*b .. BLOCK*b + BLOCK (inclusive), which bounds the trilinear
     field anywhere inside it, so skipping an EMPTY or FULL block never misses a surface."""
