@@ -46,6 +46,7 @@ class PhysicsConfig:
     tait_gamma: float = 7.0
     rest_density: float = 1000.0
     viscosity: float = 0.0  # dynamic viscosity mu (Pa s); 0 compiles it out
+    artificial_viscosity: float = 0.0  # Monaghan's alpha (about 0.02-0.25); 0 compiles it out
     surface_tension: float = 0.0  # sigma (N/m); 0 compiles it out
     surface_threshold: float = 0.1  # |grad rho| above this * rho0 / h marks a surface particle
     xsph: float = 0.0  # XSPH epsilon in [0, 1]; 0 compiles it out
@@ -144,13 +145,14 @@ def _read_physics(cfg: PhysicsConfig, s: dict) -> None:
     _unknown(s, p, {"pressure", "eos", "stiffness", "tait_gamma", "rest_density", "viscosity",
                     "surface_tension", "surface_threshold", "xsph", "gravity", "dt", "cfl",
                     "max_substeps", "clamp_negative_pressure", "external_force", "deterministic",
-                    "max_neighbours", "accepted_density_error"})
+                    "max_neighbours", "accepted_density_error", "artificial_viscosity"})
     cfg.pressure = _choice(s, p, "pressure", cfg.pressure, PRESSURE_FORMS)
     cfg.eos = _choice(s, p, "eos", cfg.eos, EOS_KINDS)
     cfg.stiffness = _num(s, p, "stiffness", cfg.stiffness, 0.0, lo_open=True)
     cfg.tait_gamma = _num(s, p, "tait_gamma", cfg.tait_gamma, 1.0)
     cfg.rest_density = _num(s, p, "rest_density", cfg.rest_density, 0.0, lo_open=True)
     cfg.viscosity = _num(s, p, "viscosity", cfg.viscosity, 0.0)
+    cfg.artificial_viscosity = _num(s, p, "artificial_viscosity", cfg.artificial_viscosity, 0.0, 1.0)
     cfg.surface_tension = _num(s, p, "surface_tension", cfg.surface_tension, 0.0)
     cfg.surface_threshold = _num(s, p, "surface_threshold", cfg.surface_threshold, 0.0)
     cfg.xsph = _num(s, p, "xsph", cfg.xsph, 0.0, 1.0)

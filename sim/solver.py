@@ -61,6 +61,9 @@ class Solver:
         self.eps = cfg.xsph
         self.gravity = vec3(*cfg.gravity)
         self.use_visc = cfg.viscosity > 0.0
+        self.use_art = cfg.artificial_viscosity > 0.0
+        self.alpha_c_hs = cfg.artificial_viscosity * cfg.sound_speed * 0.5 * h
+        self.hs2 = 0.25 * h * h
         self.use_st = cfg.surface_tension > 0.0
         self.use_xsph = cfg.xsph > 0.0
         self.use_force = cfg.external_force
@@ -213,6 +216,9 @@ class Solver:
                     a += pressure.accurate_pair(self.mass, pi, rhoi, self.p[j], self.rho[j], gw)
                 else:
                     a += pressure.general_pair(self.mass, pi, rhoi, self.p[j], self.rho[j], gw)
+                if ti.static(self.use_art):
+                    a += viscosity.artificial_pair(self.alpha_c_hs, self.hs2, self.mass, vi, self.v[j], rhoi,
+                                                   self.rho[j], d, r2, gw)
                 if ti.static(self.use_visc):
                     a += viscosity.pair(self.mu, self.mass, vi, self.v[j], rhoi, self.rho[j],
                                         visc_lap(r2, self.h, self.c_visc))
@@ -239,7 +245,9 @@ class Solver:
                 if rad > 0.0 and rl < rad and rl > 1e-9:
                     a += self.radial_ks[0] * (1.0 - rl / rad) / rl * rr
             self.tmp3[i] = a
-            self.v[i] = vi + dt * a
+        # a separate loop: the one above still reads neighbours' velocities (viscosity)
+        for i in range(n):
+            self.v[i] += dt * self.tmp3[i]
 
     @ti.kernel
     def smooth_velocity(self, n: ti.i32):

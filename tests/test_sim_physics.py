@@ -1,0 +1,162 @@
+"""Physics invariants of the SPH core, as plain asserts (small particle counts, CPU)."""
+
+import math
+
+import numpy as np
+import pytest
+from sim_scenes import column, free_drop, glass, with_
+
+import sim
+
+G = 9.81
+
+
+def _momenta(st, mass):
+    p = mass * st.velocities.astype(np.float64).sum(axis=0)
+    c = st.positions.astype(np.float64).mean(axis=0)
+    L = mass * np.cross(st.positions - c, st.velocities).astype(np.float64).sum(axis=0)
+    return p, L, c
+
+
+def _drift(form: str) -> tuple[float, float]:
+    f = sim.build(free_drop(form, spin=3.0))
+    p0, L0, _ = _momenta(f.state(), f.mass)
+    for _ in range(10):
+        f.advance(1 / 100)
+    st = f.state()
+    p1, _, c1 = _momenta(st, f.mass)
+    # angular momentum about the (moving) centre of mass
+    L1 = f.mass * np.cross(st.positions - c1, st.velocities).astype(np.float64).sum(axis=0)
+    scale_p = f.mass * f.n * np.linalg.norm(st.velocities, axis=1).mean()
+    scale_L = scale_p * 0.04
+    return np.linalg.norm(p1 - p0) / scale_p, np.linalg.norm(L1 - L0) / scale_L
+
+
+def test_both_pressure_forms_conserve_momentum_in_free_flight():
+    # With equal masses both pair forms are antisymmetric and central, so linear and angular
+    # momentum keep to float32 round-off (measured: ~1e-8 and ~1e-6 over 100 substeps).
+    for form in ("accurate", "general"):
+        lin, ang = _drift(form)
+        assert lin < 1e-5 and ang < 1e-4, form
+
+
+def test_general_form_compresses_about_twice_as_much():
+    # The general form's bulk pressure gradient is half the accurate one's (sim/pressure.py).
+    errors = {}
+    for form in ("accurate", "general"):
+        f = sim.build(column(height=0.16, form=form))
+        for _ in range(20):
+            f.advance(1 / 30)
+        st = f.state()
+        errors[form] = st.densities[st.positions[:, 1] < 0.04].mean() / 1000.0 - 1.0
+    assert errors["accurate"] > 0
+    assert 1.5 < errors["general"] / errors["accurate"] < 3.0
+
+
+def test_settled_column_density_and_bottom_pressure():
+    f = sim.build(column())
+    for _ in range(30):
+        f.advance(1 / 30)
+    bottom, bulk_density = [], []
+    for _ in range(10):  # average over a few sound periods of the column
+        f.advance(1 / 30)
+        st = f.state()
+        y = st.positions[:, 1]
+        inner = (np.abs(st.positions[:, 0]) < 0.08 - f.h) & (np.abs(st.positions[:, 2]) < 0.08 - f.h)
+        bulk = inner & (y < y.max() - 2 * f.h)
+        bulk_density.append(st.densities[bulk] / 1000.0)
+        bottom.append(st.pressures[inner & (y < f.spacing)].mean())
+    rho = np.concatenate(bulk_density)
+    assert abs(rho.mean() - 1.0) < 0.01
+    assert np.abs(rho - 1.0).max() < 0.03
+    height = f.n * f.mass / (1000.0 * 0.16 * 0.16)  # from the water's volume
+    assert np.mean(bottom) == pytest.approx(1000.0 * G * height, rel=0.05)
+    assert f.stats()["max_speed"] < 0.5
+
+
+def test_zero_and_one_particle_are_sane():
+    empty = sim.build(with_(column(), fluid={"box": []}))
+    empty.advance(1 / 30)
+    assert empty.n == 0 and empty.state().positions.shape == (0, 3)
+    one = sim.build(with_(column(), fluid={"box": [{"min": [0, 0.2, 0], "max": [0.02, 0.22, 0.02]}]}))
+    assert one.n == 1
+    for _ in range(30):
+        one.advance(1 / 30)
+    st = one.state()
+    assert np.isfinite(st.positions).all() and 0.0 <= st.positions[0, 1] < 0.02
+
+
+def test_particles_at_one_point_are_refused():
+    f = sim.build(column(height=0.04))
+    with pytest.raises(ValueError, match="share one position"):
+        f.set_particles(np.zeros((f.n, 3), np.float32))
+
+
+def _inside_glass(st, slack: float) -> bool:
+    c = np.array(st.container["position"])
+    d = st.positions - c
+    r = np.hypot(d[:, 0], d[:, 2])
+    return bool((r <= st.container["radius"] + slack).all() and (d[:, 1] >= -slack).all())
+
+
+def test_glass_teleported_by_its_width_keeps_every_particle():
+    f = sim.build(glass())
+    f.advance(1 / 30)
+    width = 2 * 0.04
+    for k in range(1, 7):
+        f.advance(1 / 30, sim.Control(container_position=((-1) ** k * width, 0.0, 0.0)))
+        st = f.state()
+        assert _inside_glass(st, 1e-4), f"leak after teleport {k}"
+        assert np.isfinite(st.velocities).all()
+
+
+def test_glass_shaken_at_10g_keeps_every_particle():
+    f = sim.build(glass())
+    freq = 5.0
+    amp = 10 * G / (2 * math.pi * freq) ** 2  # 10 g peak acceleration
+    for k in range(30):
+        t = (k + 1) / 60
+        f.advance(1 / 60, sim.Control(container_position=(amp * math.sin(2 * math.pi * freq * t), 0, 0)))
+        assert _inside_glass(f.state(), 1e-4), f"leak at frame {k}"
+
+
+def test_same_inputs_give_bit_identical_results():
+    runs = []
+    for _ in range(2):
+        f = sim.build(glass())
+        for k in range(8):
+            f.advance(1 / 30, sim.Control(container_position=(0.01 * k, 0.0, 0.0)))
+        runs.append(f.state())
+    assert np.array_equal(runs[0].positions, runs[1].positions)
+    assert np.array_equal(runs[0].velocities, runs[1].velocities)
+
+
+def test_surface_tension_pulls_a_cube_towards_a_sphere():
+    scene = free_drop(surface_tension=1.0, viscosity=3.0, clamp_negative_pressure=True)
+    scene["fluid"].update(velocity=[0, 0, 0], angular_velocity=[0, 0, 0], jitter=0.0)
+
+    def corner_ratio(x):
+        d = x - x.mean(axis=0)
+        return np.linalg.norm(d, axis=1).max() / np.abs(d).max()
+
+    f = sim.build(scene)
+    r0 = corner_ratio(f.state().positions)
+    for _ in range(6):
+        f.advance(1 / 30)
+    r1 = corner_ratio(f.state().positions)
+    assert r0 == pytest.approx(math.sqrt(3), rel=0.05)
+    assert r1 < 1.3
+    d = f.state().positions - f.state().positions.mean(axis=0)
+    assert np.linalg.norm(d, axis=1).max() < 0.08  # contracted, not blown apart
+
+
+def test_fixed_dt_above_the_limit_is_refused():
+    with pytest.raises(sim.ConfigError, match="physics.dt"):
+        sim.build(column(height=0.04, dt=0.01))
+
+
+def test_fixed_dt_that_becomes_unstable_is_a_sim_error():
+    f = sim.build(column(height=0.04, dt=1e-4))
+    f.set_particles(f.state().positions, np.full((f.n, 3), 60.0, np.float32))
+    with pytest.raises(sim.SimError, match="stable limit"):
+        f.advance(1 / 30)
