@@ -19,7 +19,8 @@ from app.errors import UserError
 
 log = logging.getLogger("waterdrop.validate")
 
-REPORT_FILES = ("validation.json", "report.md", "errors_vs_wall_time.png", "dam_break_front.png", "shapes.png")
+REPORT_FILES = ("validation.json", "report.md", "errors_vs_wall_time.png", "dam_break_front.png",
+                "shapes.png")
 
 
 def register(sub) -> None:
@@ -60,8 +61,8 @@ def _check_out(out: Path, force: bool) -> None:
     if out.is_dir() and not force:
         taken = [f for f in REPORT_FILES if (out / f).exists()]
         if taken:
-            raise UserError(f"validate: {out} already holds a report ({taken[0]}); pass --force to replace it "
-                            "or --out for another folder")
+            raise UserError(f"validate: {out} already holds a report ({taken[0]}); pass --force to replace "
+                            "it or --out for another folder")
 
 
 def _jobs(cases: list[str], stability: bool, quick: bool) -> list[dict]:

@@ -189,7 +189,8 @@ def splash_dam_break(level: int, particles_expected: int | None = None) -> dict:
     T = [q["t"] / ts for q in r["samples"]]
     Z = [q["Z"] for q in r["samples"]]
     out.update(particles=r["particles"], steps=r["steps"], wall_s=round(r["step_wall_s"], 3),
-               ms_per_step=r["ms_per_step"], dt=dt, threads=r["omp_threads"], initial_extent=r["initial_extent"],
+               ms_per_step=r["ms_per_step"], dt=dt, threads=r["omp_threads"],
+               initial_extent=r["initial_extent"],
                rho_max_early=max((q["rho_max"] for q in r["samples"][:5]), default=None))
     if particles_expected and r["particles"] != particles_expected:
         out["note"] = f"particle count {r['particles']} differs from ours ({particles_expected})"

@@ -5,8 +5,16 @@ import math
 import numpy as np
 import pytest
 
-from app.validation import common, cube_to_sphere, dam_break, drop_oscillation, hydrostatic, laplace_pressure, momentum
-from app.validation import stability
+from app.validation import (
+    common,
+    cube_to_sphere,
+    dam_break,
+    drop_oscillation,
+    hydrostatic,
+    laplace_pressure,
+    momentum,
+    stability,
+)
 from app.validation.fitting import fit_damped_cosine
 
 
@@ -22,7 +30,7 @@ def test_mm_errors_finds_the_clock_shift():
 
 
 def test_mm_errors_exact_run_has_zero_error_and_no_shift():
-    T = np.linspace(0.0, 4.1, 400)
+    T = np.union1d(np.linspace(0.0, 4.1, 400), dam_break.MM_T)
     Z = np.interp(T, dam_break.MM_T, dam_break.MM_Z)
     e = dam_break.mm_errors(T, Z)
     assert e["rms_raw"] < 1e-9 and e["rms_shifted"] < 1e-9 and abs(e["shift"]) < 1e-9
@@ -143,7 +151,8 @@ def test_leak_check_follows_the_container_pose():
     assert stability.leaked(np.array([[1.0, 0.1, 0.18]]), turned, 0.01) == 0
     assert stability.leaked(np.array([[1.18, 0.1, 0.0]]), turned, 0.01) == 1
     glass = {"kind": "glass", "position": (0.0, 0.0, 0.0), "yaw": 0.0, "radius": 0.05}
-    assert stability.leaked(np.array([[0.03, 0.01, 0.03], [0.04, 0.01, 0.04], [0.0, -0.01, 0.0]]), glass, 0.005) == 2
+    pts = np.array([[0.03, 0.01, 0.03], [0.04, 0.01, 0.04], [0.0, -0.01, 0.0]])
+    assert stability.leaked(pts, glass, 0.005) == 2
     assert stability.leaked(outside, {"kind": "none"}, 0.01) == 0
 
 

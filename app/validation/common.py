@@ -117,7 +117,8 @@ def principal_axis_ratio(x: np.ndarray) -> float:
 
 
 _AXES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], np.float64)
-_DIAGS = np.array([[sx, sy, sz] for sx in (1, -1) for sy in (1, -1) for sz in (1, -1)], np.float64) / math.sqrt(3)
+_DIAGS = np.array([[sx, sy, sz] for sx in (1, -1) for sy in (1, -1) for sz in (1, -1)], np.float64)
+_DIAGS /= math.sqrt(3)
 
 
 def cube_extent_ratio(x: np.ndarray) -> float:

@@ -44,7 +44,8 @@ def scene(level: int, variant: str) -> dict:
         # free-slip walls: the default friction removes 10 % of the tangential velocity per contact
         "container": {"type": "box", "position": [LENGTH / 2, TANK_H / 2, 0.0],
                       "size": [LENGTH, TANK_H, DEPTH], "friction": 0.0},
-        "world": {"min": [-0.05, -0.05, -DEPTH / 2 - 0.05], "max": [LENGTH + 0.05, TANK_H + 0.05, DEPTH / 2 + 0.05]},
+        "world": {"min": [-0.05, -0.05, -DEPTH / 2 - 0.05],
+                  "max": [LENGTH + 0.05, TANK_H + 0.05, DEPTH / 2 + 0.05]},
     }
 
 

@@ -34,7 +34,8 @@ def scene(level: int, variant: str) -> dict:
         "physics": {"pressure": variant, "stiffness": C * C, "viscosity": mu, "xsph": XSPH,
                     "gravity": [0.0, -G, 0.0]},
         "fluid": {"spacing": s, "box": [{"min": [-W / 2, 0.0, -W / 2], "max": [W / 2, H, W / 2]}]},
-        "container": {"type": "box", "position": [0.0, 0.6 * H, 0.0], "size": [W, 1.2 * H, W], "friction": 0.0},
+        "container": {"type": "box", "position": [0.0, 0.6 * H, 0.0], "size": [W, 1.2 * H, W],
+                      "friction": 0.0},
         "world": {"min": [-W, -0.05, -W], "max": [W, 1.3 * H, W]},
     }
 
@@ -53,7 +54,7 @@ def hydrostatic_error(y: np.ndarray, p: np.ndarray, rho: float, g: float, height
         "rel_l2": float(np.sqrt(np.mean((p - ref) ** 2)) / scale),
         "slope_ratio": float(-b / (rho * g)),
         "surface_from_fit": float(-a / b) if b != 0 else None,
-        "bottom_ratio": float(np.mean(p[bottom]) / np.mean(ref[bottom])) if np.mean(ref[bottom]) > 0 else None,
+        "bottom_ratio": float(np.mean(p[bottom]) / np.mean(ref[bottom])),
     }
 
 
@@ -83,5 +84,6 @@ def run(level: int, variant: str) -> dict:
     p = acc["p"] / acc["k"]
     e = hydrostatic_error(y, p, RHO, G, H, s)
     top0, top1 = r.samples[0]["top"], r.samples[-1]["top"]
-    return row(NAME, variant, r, e["rel_l2"], "rel_l2_pressure", **e, surface_drift_spacings=(top1 - top0) / s,
+    return row(NAME, variant, r, e["rel_l2"], "rel_l2_pressure", **e,
+               surface_drift_spacings=(top1 - top0) / s,
                density_excess_bottom_theory=G * H / C**2, averaged_samples=acc["k"])

@@ -31,7 +31,7 @@ def run_job(spec: dict) -> dict:
 
     for e in stability.entries(spec.get("quick", False)):
         if e.name == spec["entry"]:
-            return _with_backend(stability.run_entry(e))
+            return _with_backend(stability.run_entry(e, spec.get("quick", False)))
     raise ValueError(f"unknown stability entry {spec['entry']!r}")
 
 

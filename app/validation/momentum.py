@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from app.validation.common import row, run_scene, thin
-from app.validation.drop_oscillation import RHO, SIGMA, STIFFNESS
+from app.validation.drop_oscillation import SIGMA, STIFFNESS
 
 NAME = "momentum"
 R = 0.01
@@ -86,4 +86,8 @@ def run(level: int, variant: str) -> dict:
                    "sigma": SIGMA, "drift_P": drift(P_st), "drift_L": drift(L_st), "failed": r_st.failed,
                    "wall_s": round(r_st.wall_s, 3)},
                series={"t": thin([round(x, 5) for x in t]),
-                       "drift_L": thin((np.linalg.norm(L - L[0], axis=1) / np.linalg.norm(L[0])).round(6).tolist())})
+                       "drift_L": thin(_rel(L).round(6).tolist())})
+
+
+def _rel(q: np.ndarray) -> np.ndarray:
+    return np.linalg.norm(q - q[0], axis=1) / np.linalg.norm(q[0])

@@ -21,7 +21,8 @@ CASE_TITLES = {
 DETAILS = {
     "dam_break": [("rms_raw", "raw RMS {:.3f}"), ("shift", "shift {:+.3f}")],
     "drop_oscillation": [("omega_ratio", "omega/omega_R {:.3f}"), ("decay_ratio", "decay/Lamb {:.2f}")],
-    "laplace_pressure": [("dp_ratio", "dp/(2 sigma/R) {:.3f}"), ("spurious_speed_max", "v_spurious {:.3g} m/s")],
+    "laplace_pressure": [("dp_ratio", "dp/(2 sigma/R) {:.3f}"),
+                         ("spurious_speed_max", "v_spurious {:.3g} m/s")],
     "hydrostatic": [("slope_ratio", "slope/(-rho g) {:.3f}"), ("bottom_ratio", "p_bottom/ref {:.3f}")],
     "momentum": [("drift_P", "dP {:.2g}"), ("drift_L", "dL {:.2g}")],
     "cube_to_sphere": [("ratio_start", "start {:.3f}"), ("time_to_ratio_1_1", "t(ratio<1.1) {:.3f} s")],
@@ -79,7 +80,8 @@ def markdown(result: dict) -> str:
     lines.append("|---|---|---|---|---|---|---|---|")
     for r in result["cases"]:
         lines.append(f"| {r['case']} | {r['variant']} | {r.get('particles', '-')} | {_fmt(r.get('error'))} | "
-                     f"{r.get('error_name', '-')} | {_fmt(r.get('wall_s'), '{:.1f}')} | {r.get('steps', '-')} | "
+                     f"{r.get('error_name', '-')} | {_fmt(r.get('wall_s'), '{:.1f}')} | "
+                     f"{r.get('steps', '-')} | "
                      f"{_details(r)} |")
     peer = result.get("peer")
     if peer:
@@ -113,10 +115,25 @@ def markdown(result: dict) -> str:
         for s in result["stability"]:
             lines.append(f"| {s['case']} | {'yes' if s['ok'] else '**no**'} | {s.get('status', '-')} | "
                          f"{s.get('detail', '').replace('|', '/')} |")
-    figs = [f for f in ("dam_break_front.png", "shapes.png") if f in result.get("meta", {}).get("figures", [])]
+    made = result.get("meta", {}).get("figures", [])
+    figs = [f for f in ("dam_break_front.png", "shapes.png") if f in made]
     if figs:
         lines += ["", "## More plots", ""] + [f"![{f}]({f})" for f in figs]
     return "\n".join(lines) + "\n"
+
+
+def _widen(ax, decades: float = 1.0) -> None:
+    """At least `decades` per log axis around the data, so that few points still read well."""
+    from matplotlib.ticker import LogLocator, NullFormatter
+
+    for get, set_, axis in ((ax.get_xlim, ax.set_xlim, ax.xaxis), (ax.get_ylim, ax.set_ylim, ax.yaxis)):
+        lo, hi = get()
+        if lo > 0 and hi > 0 and math.log10(hi / lo) < decades:
+            mid = math.sqrt(lo * hi)
+            f = 10 ** (decades / 2)
+            set_(mid / f, mid * f)
+        axis.set_major_locator(LogLocator(base=10))
+        axis.set_minor_formatter(NullFormatter())
 
 
 def plots(result: dict, folder: str) -> list[str]:
@@ -146,6 +163,7 @@ def plots(result: dict, folder: str) -> list[str]:
                 ax.plot([peer["wall_s"]], [peer["error"]], "r*", markersize=12, label=peer["name"])
             ax.set_xscale("log")
             ax.set_yscale("log")
+            _widen(ax)
             ax.set_title(CASE_TITLES.get(case, case), fontsize=10)
             ax.set_xlabel("wall time (s)")
             names_err = {r["error_name"] for r in result["cases"] if r["case"] == case}
@@ -169,7 +187,8 @@ def plots(result: dict, folder: str) -> list[str]:
                     label=f"{r['variant']} {r['particles']} (raw)")
         peer = result.get("peer")
         if peer and peer.get("series"):
-            ax.plot(peer["series"]["T"], peer["series"]["Z"], "r:", label=f"{peer['name']} {peer['particles']}")
+            ax.plot(peer["series"]["T"], peer["series"]["Z"], "r:",
+                    label=f"{peer['name']} {peer['particles']}")
         ax.set_xlabel("T = t sqrt(2g/a)")
         ax.set_ylabel("Z = x/a")
         ax.set_xlim(0, 4.2)
@@ -179,7 +198,8 @@ def plots(result: dict, folder: str) -> list[str]:
         fig.savefig(os.path.join(folder, "dam_break_front.png"), dpi=110)
         plt.close(fig)
         names.append("dam_break_front.png")
-    shp = [r for r in result["cases"] if r["case"] in ("drop_oscillation", "cube_to_sphere") and r.get("series")]
+    shp = [r for r in result["cases"]
+           if r["case"] in ("drop_oscillation", "cube_to_sphere") and r.get("series")]
     if shp:
         fig, axes = plt.subplots(1, 2, figsize=(11, 4))
         for ax, case, ylab in ((axes[0], "drop_oscillation", "axis ratio sqrt(<y^2>/<x^2>)"),

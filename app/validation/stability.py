@@ -37,6 +37,7 @@ class Entry:
     min_steps: int = 0  # run until at least this many steps (the long run)
     sample_every: int = 1
     note: str = ""
+    quick_scale: float = 0.5  # share of t_end run by --quick
 
 
 # --- base scenes -----------------------------------------------------------------------------
@@ -65,6 +66,7 @@ def glass(container: str = "glass") -> dict:
         sc["fluid"]["cylinder"] = [{"center": [0.0, 0.0, 0.0], "radius": 0.045, "height": 0.05}]
     else:
         sc["container"] = {"type": "box", "position": [0.0, 0.075, 0.0], "size": [0.12, 0.15, 0.12]}
+        sc["fluid"]["spacing"] = 0.009
         sc["fluid"]["box"] = [{"min": [-0.06, 0.0, -0.06], "max": [0.06, 0.05, 0.06]}]
     return sc
 
@@ -76,7 +78,8 @@ DROP_MU = 0.0256
 
 def drop(sigma: float = DROP_SIGMA, mu: float = DROP_MU) -> dict:
     """A 1 cm drop in zero gravity, c = 2 m/s (the drop cases' set-up, coarsest level)."""
-    return {"physics": {"stiffness": 4.0, "surface_tension": sigma, "viscosity": mu, "gravity": [0.0, 0.0, 0.0]},
+    return {"physics": {"stiffness": 4.0, "surface_tension": sigma, "viscosity": mu,
+                        "gravity": [0.0, 0.0, 0.0]},
             "fluid": {"spacing": DROP_R / 6, "sphere": [{"center": [0.0, 0.0, 0.0], "radius": DROP_R}]},
             "container": {"type": "none"},
             "world": {"min": [-4 * DROP_R] * 3, "max": [4 * DROP_R] * 3}}
@@ -100,8 +103,8 @@ def _control(**kw):
 
 
 def teleport(t: float):
-    """Rest, jump by the glass's width (0.1 m) in one frame at 0.2 s, jump back at 0.5 s."""
-    x = 0.1 if 0.2 <= t + 1e-9 < 0.5 else 0.0
+    """Rest, jump by the glass's width (0.1 m) in one frame at 0.1 s, jump back at 0.25 s."""
+    x = 0.1 if 0.1 <= t + 1e-9 < 0.25 else 0.0
     return _control(container_position=(x, 0.0, 0.0))
 
 
@@ -127,7 +130,8 @@ def jitter_track(frames: int, fps: float, seed: int = 7) -> np.ndarray:
     and every 15th frame a one-frame glitch of 6 cm (a lost or swapped hand). Seeded."""
     rng = np.random.default_rng(seed)
     t = np.arange(frames) / fps
-    xy = np.stack([0.08 * np.sin(2 * math.pi * 0.5 * t), np.zeros_like(t), 0.04 * np.sin(2 * math.pi * 0.3 * t)], 1)
+    xy = np.stack([0.08 * np.sin(2 * math.pi * 0.5 * t), np.zeros_like(t),
+                   0.04 * np.sin(2 * math.pi * 0.3 * t)], 1)
     xy[:, [0, 2]] += rng.normal(0.0, 0.01, (frames, 2))
     glitch = np.arange(frames) % 15 == 14
     xy[glitch, 0] += rng.choice([-0.06, 0.06], glitch.sum())
@@ -171,6 +175,7 @@ def entries(quick: bool = False) -> list[Entry]:
     e.append(Entry("container_spin", lambda: glass("box"), 0.5, vmax_bound=20.0, control=spin,
                    note="box turned at 2 turns/s"))
     e.append(Entry("tracking_jitter", glass, 2.0, frame=1 / 30, vmax_bound=30.0, control=jitter,
+                   quick_scale=0.3,
                    note="synthetic noisy hand track (seed 7): 1 cm jitter, 6 cm glitches"))
     e.append(Entry("zero_particles", lambda: tank(block={}), 0.1, may_refuse=True, note="no fluid"))
     e.append(Entry("one_particle", lambda: tank(block={"min": [-0.0075, 0.1, -0.0075],
@@ -178,9 +183,10 @@ def entries(quick: bool = False) -> list[Entry]:
                    0.3, may_refuse=True, energy_gate=False, note="a single particle falling to the floor"))
     e.append(Entry("all_at_one_point", tank, 0.1, may_refuse=True, setup=one_point,
                    note="every particle placed at one point"))
-    e.append(Entry("overlapping_wall", lambda: tank(block={"min": [-0.18, 0.0, -0.06], "max": [-0.06, 0.15, 0.06]}),
+    e.append(Entry("overlapping_wall",
+                   lambda: tank(block={"min": [-0.18, 0.0, -0.06], "max": [-0.06, 0.15, 0.06]}),
                    0.3, may_refuse=True, vmax_bound=10.0, note="the block starts 2 spacings through a wall"))
-    steps = 2_000 if quick else 100_000
+    steps = 1_000 if quick else 100_000
     e.append(Entry(f"long_run_{steps}_steps",
                    lambda: tank(spacing=0.02, block={"min": [-0.15, 0.0, -0.05], "max": [-0.05, 0.1, 0.05]}),
                    0.0, frame=0.05, energy_gate=True, min_steps=steps, sample_every=20,
@@ -223,8 +229,8 @@ def energy(x: np.ndarray, v: np.ndarray, gravity) -> float:
     return float(np.mean(0.5 * (v * v).sum(1) - x @ g))
 
 
-def run_entry(entry: Entry) -> dict:
-    """Run one entry; returns {"case", "ok", "status", "detail", metrics...}."""
+def run_entry(entry: Entry, quick: bool = False) -> dict:
+    """Run one entry (quick: its shortened version); returns {"case", "ok", "status", "detail", ...}."""
     import sim
 
     out = {"case": entry.name, "note": entry.note}
@@ -243,13 +249,22 @@ def run_entry(entry: Entry) -> dict:
     st = fluid.state()
     e0 = energy(st.positions, st.velocities, cfg.gravity) if n else 0.0
     height = float(np.ptp(st.positions[:, 1]) + cfg.spacing) if n else 0.0
+    # leaks count from the first frame on; particles the scene itself puts outside are reported apart
     m = {"max_density_ratio": float(st.densities.max() / rho0) if n else 0.0, "max_speed": 0.0,
-         "energy_drift": 0.0, "leaked": leaked(st.positions, st.container, cfg.spacing), "finite": True,
+         "energy_drift": 0.0, "energy_end": 0.0, "leaked": 0,
+         "outside_at_start": leaked(st.positions, st.container, cfg.spacing), "finite": True,
          "dt_min": None, "dt_max": None, "dt_limits": set(), "steps": 0}
-    frames = max(1, round(entry.t_end / entry.frame)) if entry.t_end > 0 else None
+    t_end = entry.t_end * (entry.quick_scale if quick else 1.0)
+    frames = max(1, round(t_end / entry.frame)) if t_end > 0 else None
     k = 0
+
+    def more() -> bool:
+        if frames is not None:
+            return k < frames
+        return fluid.stats()["steps"] < entry.min_steps
+
     try:
-        while (frames is not None and k < frames) or (frames is None and fluid.stats()["steps"] < entry.min_steps):
+        while more():
             k += 1
             t = k * entry.frame
             fluid.advance(entry.frame, entry.control(t) if entry.control else None)
@@ -270,6 +285,7 @@ def run_entry(entry: Entry) -> dict:
     m["steps"] = fluid.stats()["steps"]
     if height > 0 and np.linalg.norm(cfg.gravity) > 0:
         m["energy_drift"] /= float(np.linalg.norm(cfg.gravity)) * height
+        m["energy_end"] /= float(np.linalg.norm(cfg.gravity)) * height
         m["energy_scale"] = "g * fluid height"
     else:
         m["energy_scale"] = "per unit mass (J/kg)"
@@ -299,7 +315,8 @@ def _sample(st, m: dict, cfg, rho0: float, e0: float) -> None:
         return
     m["max_density_ratio"] = max(m["max_density_ratio"], float(st.densities.max() / rho0))
     m["max_speed"] = max(m["max_speed"], float(np.sqrt((v.astype(np.float64) ** 2).sum(1).max())))
-    m["energy_drift"] = max(m["energy_drift"], energy(x, v, cfg.gravity) - e0)
+    m["energy_end"] = energy(x, v, cfg.gravity) - e0
+    m["energy_drift"] = max(m["energy_drift"], m["energy_end"])
     m["leaked"] = max(m["leaked"], leaked(x, st.container, cfg.spacing))
 
 
@@ -321,6 +338,8 @@ def _refused(out: dict, entry: Entry, e: Exception, t0: float) -> dict:
 def _summary(o: dict) -> str:
     dt = "-" if o.get("dt_min") is None else f"{o['dt_min']:.3g}..{o['dt_max']:.3g} s"
     return (f"{o.get('particles', 0)} particles, {o.get('steps', 0)} steps, dt {dt} "
-            f"({', '.join(o.get('dt_limits', [])) or '-'}), rho_max/rho0 {o.get('max_density_ratio', 0):.3f}, "
-            f"v_max {o.get('max_speed', 0):.3g} m/s, energy drift {o.get('energy_drift', 0):+.3g} "
-            f"({o.get('energy_scale', '')}), leaked {o.get('leaked', 0)}")
+            f"({', '.join(o.get('dt_limits', [])) or '-'}), "
+            f"rho_max/rho0 {o.get('max_density_ratio', 0):.3f}, "
+            f"v_max {o.get('max_speed', 0):.3g} m/s, energy gain max {o.get('energy_drift', 0):+.3g} "
+            f"end {o.get('energy_end', 0):+.3g} ({o.get('energy_scale', '')}), leaked {o.get('leaked', 0)}"
+            + (f", {o['outside_at_start']} placed outside at start" if o.get("outside_at_start") else ""))

@@ -1,0 +1,138 @@
+"""`waterdrop validate`: arguments, the output folder rule, the report, the peer's absence, and
+one small case end to end."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from app import peer
+from app.cli import main
+from app.validation import report
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_unknown_case_is_one_clear_error(capsys, tmp_path):
+    assert main(["validate", "--case", "sloshing", "--out", str(tmp_path / "v")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown case 'sloshing'" in err[0]
+    assert not (tmp_path / "v").exists()
+
+
+def test_existing_report_is_not_overwritten_without_force(capsys, tmp_path):
+    out = tmp_path / "v"
+    out.mkdir()
+    (out / "report.md").write_text("mine")
+    assert main(["validate", "--case", "momentum", "--quick", "--out", str(out)]) == 2
+    assert "--force" in capsys.readouterr().err
+    assert (out / "report.md").read_text() == "mine"
+
+
+def test_out_that_is_a_file_is_refused(capsys, tmp_path):
+    f = tmp_path / "v"
+    f.write_text("x")
+    assert main(["validate", "--quick", "--out", str(f)]) == 2
+    assert f.read_text() == "x"
+
+
+def _fake_result():
+    cases = []
+    for case, err in (("dam_break", 0.1), ("momentum", 1e-6)):
+        for v, k in (("accurate", 1.0), ("general", 2.0)):
+            for n, w in ((500, 1.0), (2000, 4.0), (8000, 16.0)):
+                cases.append({"case": case, "variant": v, "particles": n, "error": err * k * 500 / n,
+                              "error_name": "e", "wall_s": w, "steps": 10,
+                              "series": {"T": [0, 1, 2], "Z": [1, 1.5, 2]} if case == "dam_break" else None})
+    for r in cases:
+        if r["series"] is None:
+            del r["series"]
+    peer_row = {"name": "SPlisHSPlasH WCSPH", "particles": 8000, "error": 0.07, "shift": 0.37,
+                "rms_raw": 0.43,
+                "wall_s": 20.0, "steps": 100, "ms_per_step": 200.0, "dt": 0.00025,
+                "series": {"T": [0, 1, 2], "Z": [1, 1.6, 2.1]}}
+    stab = [{"case": "stiff_K_x1", "ok": True, "status": "passed", "detail": "fine"},
+            {"case": "zero_particles", "ok": False, "status": "failed", "detail": "a | b"}]
+    return {"cases": cases, "stability": stab, "peer": peer_row, "meta": {"quick": False, "total_s": 3.0}}
+
+
+def test_report_markdown_and_plots(tmp_path):
+    res = _fake_result()
+    figs = report.plots(res, str(tmp_path))
+    assert figs == ["errors_vs_wall_time.png", "dam_break_front.png"]
+    for f in figs:
+        assert (tmp_path / f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    res["meta"]["figures"] = figs
+    md = report.markdown(res)
+    assert "| dam_break | accurate | 8000 |" in md
+    assert "SPlisHSPlasH WCSPH, 8000 fluid particles: RMS dZ shifted 0.070" in md
+    assert "| zero_particles | **no** | failed | a / b |" in md  # a pipe inside a cell is escaped
+    assert "## Accurate against general" in md
+
+
+def test_peer_absent_gives_a_reason(monkeypatch):
+    monkeypatch.setattr(peer, "_candidates", lambda: ["/nonexistent/python3"])
+    monkeypatch.setattr(peer, "_found", {})
+    assert peer.splash_wcsph_block(1000, 10) is None
+    r = peer.splash_dam_break(8)
+    assert "not installed" in r["reason"] and "error" not in r
+    assert "does not exist" in peer.unavailable_reason()
+
+
+def test_peer_scenes_match_our_geometry():
+    from app.validation import dam_break
+
+    sc = peer.block_scene(10000)
+    b = sc["FluidBlocks"][0]
+    counts = [round((e - s) / 0.05) - 1 for s, e in zip(b["start"], b["end"], strict=True)]
+    assert counts == [20, 25, 20]
+    sc, dt = peer.dam_break_scene(20)
+    b = sc["FluidBlocks"][0]
+    s = dam_break.A / 20
+    counts = [round((e - st) / s) - 1 for st, e in zip(b["start"], b["end"], strict=True)]
+    assert counts == [20, 40, 14]  # as many particles as our lattice: 11,200
+    assert b["start"][0] + s == pytest.approx(s / 2)  # first particle where ours is
+    assert dt == pytest.approx(0.00025)
+    assert sc["Configuration"]["WCSPH"]["stiffness"] == pytest.approx(1e6)
+
+
+@pytest.mark.skipif(peer.unavailable_reason() is not None,
+                    reason="SPlisHSPlasH (pysplishsplash) not installed")
+def test_peer_block_runs():
+    r = peer.splash_wcsph_block(1000, 20)
+    assert r["name"] == "SPlisHSPlasH WCSPH" and r["steps"] == 20 and r["ms_per_step"] > 0
+    assert abs(r["particles"] - 1000) < 150
+
+
+def test_validate_one_case_end_to_end(tmp_path):
+    out = tmp_path / "v"
+    p = subprocess.run([sys.executable, "-m", "app", "validate", "--case", "momentum", "--quick", "--no-peer",
+                        "--json", "--out", str(out)], cwd=REPO, capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+    res = json.loads(p.stdout)
+    assert [r["variant"] for r in res["cases"]] == ["accurate", "general"]
+    for r in res["cases"]:
+        assert r["case"] == "momentum" and r["particles"] > 100
+        assert r["error_name"] == "max_rel_drift_P_L" and r["wall_s"] > 0
+        # both pressure forms are pairwise antisymmetric: momentum is kept to rounding
+        assert r["error"] < 1e-3
+    assert res["stability"] == []
+    assert (out / "report.md").exists() and (out / "errors_vs_wall_time.png").exists()
+    assert json.loads((out / "validation.json").read_text())["cases"] == res["cases"]
+    again = subprocess.run([sys.executable, "-m", "app", "validate", "--case", "momentum", "--quick",
+                            "--out", str(out)], cwd=REPO, capture_output=True, text=True, timeout=60)
+    assert again.returncode == 2 and "--force" in again.stderr
+
+
+def test_stability_entry_runs_and_reports_metrics():
+    from app.validation import stability
+
+    e = {x.name: x for x in stability.entries(quick=True)}
+    r = stability.run_entry(e["one_particle"])
+    assert r["case"] == "one_particle" and isinstance(r["ok"], bool) and r["detail"]
+    if r["status"] != "refused":
+        assert r["particles"] == 1 and r["leaked"] == 0
+        for k in ("max_density_ratio", "max_speed", "energy_drift", "dt_min", "dt_max"):
+            assert k in r
