@@ -1,15 +1,45 @@
-"""`waterdrop bench`."""
+"""`waterdrop bench [--json]`: ms per step / per frame against particle count and backend."""
 
 from __future__ import annotations
 
+import json
 import sys
+
+from app.errors import UserError
 
 
 def register(sub) -> None:
-    p = sub.add_parser("bench", help="bench (not built yet)")
-    p.set_defaults(func=_bench)
+    p = sub.add_parser("bench", help="performance: SPH ms/step, renderer ms/frame, peer ratio")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.add_argument("--particles", default="1000,5000,10000,20000", help="comma-separated counts")
+    p.add_argument("--steps", type=int, default=100, help="timed substeps per row")
+    p.add_argument("--no-render", action="store_true", help="skip the renderer rows")
+    p.add_argument("--no-peer", action="store_true", help="skip SPlisHSPlasH")
+    p.set_defaults(func=_run)
 
 
-def _bench(args) -> int:
-    print("waterdrop: bench is not built yet", file=sys.stderr)
-    return 1
+def _run(args) -> int:
+    from app import bench
+
+    try:
+        counts = [int(x) for x in args.particles.split(",") if x.strip()]
+    except ValueError:
+        raise UserError(f"--particles: expected comma-separated integers, got {args.particles!r}") from None
+    if not counts or min(counts) < 1 or args.steps < 1:
+        raise UserError("--particles and --steps must be positive")
+    result = bench.run(counts, args.steps, render=not args.no_render, peer=not args.no_peer)
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    print(f"backend {result['backend']} ({result['device']})")
+    for r in result["sim"]:
+        print(f"  sim  {r['scene']:<28} {r['particles']:>6} particles  {r['ms_per_step']:8.2f} ms/step")
+    for r in result["render"]:
+        print(f"  render {r['width']}x{r['height']} {r['particles']} particles  {r['ms_per_frame']:8.2f} ms/frame")
+    peer = result["peer"]
+    if peer:
+        print(f"  peer {peer['name']} {peer['particles']} particles {peer['ms_per_step']:.2f} ms/step, "
+              f"ratio ours/peer {peer.get('ratio')}")
+    else:
+        print("  peer: not run (pysplishsplash not installed or --no-peer)", file=sys.stderr)
+    return 0
