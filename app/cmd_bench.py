@@ -35,7 +35,8 @@ def _run(args) -> int:
     for r in result["sim"]:
         print(f"  sim  {r['scene']:<28} {r['particles']:>6} particles  {r['ms_per_step']:8.2f} ms/step")
     for r in result["render"]:
-        print(f"  render {r['width']}x{r['height']} {r['particles']} particles  {r['ms_per_frame']:8.2f} ms/frame")
+        size = f"{r['width']}x{r['height']}"
+        print(f"  render {size:<26} {r['particles']:>6} particles  {r['ms_per_frame']:8.2f} ms/frame")
     peer = result["peer"]
     if peer:
         print(f"  peer {peer['name']} {peer['particles']} particles {peer['ms_per_step']:.2f} ms/step, "
