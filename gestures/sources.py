@@ -107,12 +107,17 @@ class WebcamSource(Source):
     """
 
     is_live = True
-    stale_s = 2.0  # no new frame for this long: reconnect
-    same_frames = 60  # this many bit-identical frames in a row: treat as stale
 
-    def __init__(self, index: int, width: int = 640, height: int = 480) -> None:
+    def __init__(self, index: int, width: int = 640, height: int = 480, *, stale_s: float = 2.0,
+                 same_frames: int = 60, capture=None) -> None:
+        """stale_s: no new frame for this long means reconnect; same_frames: that many identical
+        frames in a row count as no new frame. capture: factory(index) -> a cv2.VideoCapture-like
+        object (tests)."""
         self.index, self._want = index, (width, height)
         self.name = f"webcam:{index}"
+        self.stale_s, self.same_frames = stale_s, same_frames
+        self._capture = capture
+        self.reconnects = 0
         self._cap = self._open()
         ok, img = self._cap.read()
         if not ok or img is None:
@@ -130,7 +135,7 @@ class WebcamSource(Source):
     def _open(self):
         import cv2
 
-        cap = cv2.VideoCapture(self.index)
+        cap = self._capture(self.index) if self._capture else cv2.VideoCapture(self.index)
         if not cap.isOpened():
             raise SourceError(f"cannot open camera {self.index} (none attached, or busy)")
         cap.set(cv2.CAP_PROP_BUFFERSIZE, 1)
@@ -158,6 +163,7 @@ class WebcamSource(Source):
                 time.sleep(0.01)
             if now - last_new > self.stale_s:
                 log.warning("camera %d stale for %.1f s: reconnecting", self.index, now - last_new)
+                self.reconnects += 1
                 self._cap.release()
                 try:
                     self._cap = self._open()

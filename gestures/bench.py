@@ -1,0 +1,79 @@
+"""Tracker and classifier timing: `python -m gestures.bench [--json]`.
+
+Times HandTracker.observe per frame on real 640x480 clips of the shared media (one and two
+hands allowed) and the pure gesture layer (Interaction.update) per frame.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+
+import numpy as np
+
+from gestures.evaluate import media_dir
+
+CLIPS = ("derived/synth_wave_1p5hz.avi", "clips/intelsv__asl_please.mkv")
+
+
+def bench_tracker(path: str, num_hands: int = 2, warmup: int = 5) -> dict:
+    from gestures.sources import open_source
+    from gestures.tracker import HandTracker
+
+    ms, hands = [], 0
+    with open_source(path) as src, HandTracker(num_hands=num_hands) as tr:
+        for i, fr in enumerate(src):
+            t0 = time.perf_counter()
+            h = tr.observe(fr)
+            dt = time.perf_counter() - t0
+            if i >= warmup:
+                ms.append(1000.0 * dt)
+                hands += bool(h)
+        size, api = src.size, tr.api
+    a = np.array(ms)
+    return {"clip": os.path.basename(path), "width": size[0], "height": size[1], "num_hands": num_hands,
+            "api": api, "frames": len(a), "frames_with_hand": hands,
+            "ms_median": round(float(np.median(a)), 2), "ms_mean": round(float(a.mean()), 2),
+            "ms_p95": round(float(np.percentile(a, 95)), 2)}
+
+
+def bench_interaction(frames: int = 3000) -> dict:
+    from gestures.interaction import Interaction
+    from gestures.types import HandObservation
+
+    rng = np.random.default_rng(0)
+    base = rng.uniform(0.4, 0.6, (21, 3))
+    inter = Interaction()
+    t0 = time.perf_counter()
+    for i in range(frames):
+        lm = base + [0.05 * np.sin(i / 5), 0, 0]
+        inter.update(i / 30, [HandObservation(lm, lm, (640, 480))])
+    return {"interaction_us_per_frame": round(1e6 * (time.perf_counter() - t0) / frames, 1)}
+
+
+def main() -> None:
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    media = media_dir()
+    if media is None:
+        raise SystemExit("shared media not found: set WATERDROP_MEDIA")
+    rows = [bench_tracker(str(media / c), n) for c in CLIPS for n in (1, 2)]
+    out = {"cpus": os.cpu_count(), "load_avg": [round(v, 2) for v in os.getloadavg()], "tracker": rows,
+           **bench_interaction()}
+    if args.json:
+        print(json.dumps(out))
+        return
+    print(f"cpus {out['cpus']}, load average {out['load_avg']}")
+    for r in rows:
+        print(f"{r['clip']:32s} {r['width']}x{r['height']} num_hands={r['num_hands']} ({r['api']}): "
+              f"median {r['ms_median']} ms, mean {r['ms_mean']} ms, p95 {r['ms_p95']} ms over {r['frames']} "
+              f"frames ({r['frames_with_hand']} with a hand)")
+    print(f"gesture layer (filter + classifiers + state machine): {out['interaction_us_per_frame']} us/frame")
+
+
+if __name__ == "__main__":
+    main()
