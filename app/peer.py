@@ -147,23 +147,33 @@ def splash_wcsph_block(particles: int, steps: int) -> dict | None:
 
 
 def dam_break_scene(level: int) -> tuple[dict, float]:
-    """Martin & Moyce column with the geometry and particle positions of validation.dam_break at
-    `level`, particle walls (Akinci 2012), k = 1e6 (c = 31.6 m/s, as our K = 1000), and the peer
-    runs' dt of 0.25 ms at r = 0.0125 m scaled with the particle size."""
+    """Martin & Moyce column of validation.dam_break at `level`, as many particles as ours, with
+    particle walls (Akinci 2012), k = 1e6 (c = 31.6 m/s, as our K = 1000), and the peer runs' dt
+    of 0.25 ms at r = 0.0125 m scaled with the particle size.
+
+    SPlisHSPlasH puts a block's particles at start + (i + 1) * diameter, and particle walls need
+    that one-diameter clearance (half a spacing, as ours, blew up: rho_max 3 rho0 in the first
+    steps). So the block starts at the walls and the tank is one spacing deeper than ours, to hold
+    the same number of layers across; along x and y the column is ours shifted by half a spacing.
+    """
     from app.validation import dam_break as db
 
     s = db.A / level
-    counts = [round(db.A / s), round(db.N2 * db.A / s), round(db.DEPTH / s)]
-    # SPlisHSPlasH puts a block's particles at start + (i + 1) * diameter: start half a spacing
-    # outside our box so that its particles sit where ours do (the first half a spacing from the wall).
-    start = [-s / 2, -s / 2, -db.DEPTH / 2 - s / 2]
+    counts = [lattice_count(db.A, s), lattice_count(db.N2 * db.A, s), lattice_count(db.DEPTH, s)]
+    depth = (counts[2] + 1) * s
+    start = [0.0, 0.0, -depth / 2]
     end = [start[k] + (counts[k] + 1) * s for k in range(3)]
     dt = 0.00025 * (s / 2) / 0.0125
     scene = {"Configuration": _config(s / 2, dt, db.STIFFNESS * 1000.0, 0), "Materials": [_material()],
-             "RigidBodies": [_box([db.LENGTH / 2, db.TANK_H / 2, 0], [db.LENGTH, db.TANK_H, db.DEPTH],
+             "RigidBodies": [_box([db.LENGTH / 2, db.TANK_H / 2, 0], [db.LENGTH, db.TANK_H, depth],
                                   [60, 36, 10])],
              "FluidBlocks": [{"denseMode": 0, "start": start, "end": end}]}
     return scene, dt
+
+
+def lattice_count(length: float, spacing: float) -> int:
+    """Particles sim.seeding puts along `length` (half a spacing inside each end)."""
+    return int(math.floor((length - spacing) / spacing + 1e-9)) + 1
 
 
 def splash_dam_break(level: int, particles_expected: int | None = None) -> dict:

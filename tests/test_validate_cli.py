@@ -2,6 +2,7 @@
 one small case end to end."""
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -11,6 +12,8 @@ import pytest
 from app import peer
 from app.cli import main
 from app.validation import report
+from sim.config import PhysicsConfig
+from sim.seeding import seed
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -88,12 +91,15 @@ def test_peer_scenes_match_our_geometry():
     b = sc["FluidBlocks"][0]
     counts = [round((e - s) / 0.05) - 1 for s, e in zip(b["start"], b["end"], strict=True)]
     assert counts == [20, 25, 20]
+    for level, want in ((20, [20, 40, 14]), (8, [8, 16, 5])):
+        sc, dt = peer.dam_break_scene(level)
+        b = sc["FluidBlocks"][0]
+        s = dam_break.A / level
+        counts = [round((e - st) / s) - 1 for st, e in zip(b["start"], b["end"], strict=True)]
+        assert counts == want  # as many particles as our lattice (11,200 at level 20)
+        assert math.prod(want) == len(seed(PhysicsConfig.from_scene(dam_break.scene(level, "accurate")))[0])
+        assert b["start"][:2] == [0.0, 0.0]  # one diameter of clearance from the particle walls
     sc, dt = peer.dam_break_scene(20)
-    b = sc["FluidBlocks"][0]
-    s = dam_break.A / 20
-    counts = [round((e - st) / s) - 1 for st, e in zip(b["start"], b["end"], strict=True)]
-    assert counts == [20, 40, 14]  # as many particles as our lattice: 11,200
-    assert b["start"][0] + s == pytest.approx(s / 2)  # first particle where ours is
     assert dt == pytest.approx(0.00025)
     assert sc["Configuration"]["WCSPH"]["stiffness"] == pytest.approx(1e6)
 
