@@ -5,8 +5,12 @@ ARGS ?=
 setup:
 	@scripts/setup.sh
 
+# `make run`: the kiosk on the default scene. The app picks the camera when one opens, else the
+# bundled recording; with no display here the frames go to $(RUN_OUT) instead of a window.
+RUN_OUT ?= waterdrop-run.mp4
+
 run: setup
-	.venv/bin/python -m app run $(ARGS)
+	.venv/bin/python -m app run $(if $(DISPLAY)$(WAYLAND_DISPLAY),,--out $(RUN_OUT) --force) $(ARGS)
 
 test: setup
 	.venv/bin/python -m pytest $(ARGS)

@@ -121,7 +121,7 @@ def pacer_for(sc, args, live: bool, fps: float):
 
 def _run(args) -> int:
     setup_log_file(args.log)
-    window = args.window
+    window = True if args.fullscreen else args.window
     if window is None:
         window = sinks.has_display() and not args.out
     if window and not sinks.has_display():

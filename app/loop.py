@@ -312,4 +312,6 @@ class Kiosk:
         hand = getattr(out, "hand", None)
         if hand is None:
             return None
-        return [np.asarray(hand.landmarks)[:, :2]]
+        pts = np.array(hand.landmarks, dtype=np.float64)[:, :2]
+        pts[:, 0] = 1.0 - pts[:, 0]  # the scene follows the hand mirrored (selfie view): so does the skeleton
+        return [pts]
