@@ -121,6 +121,7 @@ def test_hydrostatic_error_of_exact_and_steep_columns():
     exact = 1000 * 9.81 * (0.5 - y)
     e = hydrostatic.hydrostatic_error(y, exact, 1000, 9.81, 0.5, 0.025)
     assert e["rel_l2"] < 1e-12 and e["slope_ratio"] == pytest.approx(1.0)
+    assert e["slope_ratio_bulk"] == pytest.approx(1.0)
     assert e["surface_from_fit"] == pytest.approx(0.5) and e["bottom_ratio"] == pytest.approx(1.0)
     steep = 1.1 * exact
     e2 = hydrostatic.hydrostatic_error(y, steep, 1000, 9.81, 0.5, 0.025)

@@ -1,7 +1,8 @@
 """Hydrostatic column: p(y) against rho0 g (H - y) after settling (validation.md 2.4).
 
 A square column (H = 0.5 m, width 0.2 m) in a box, with c = 10 sqrt(g H) (density excess 1 % at
-the bottom) and damping from viscosity and XSPH, settles for 60 H / c. Particle pressures and
+the bottom) and Monaghan's artificial viscosity (alpha 0.2) against the ringing, settles for
+60 H / c. Particle pressures and
 heights averaged over the last third are compared with the line; H is the fill height (the
 weight over the base fixes the bottom pressure whatever the compression). The error is the RMS
 deviation over all particles divided by rho0 g H; a line fit gives the slope against -rho0 g.
@@ -21,17 +22,15 @@ W = 0.2
 RHO = 1000.0
 C = 10.0 * math.sqrt(G * H)
 LEVELS = (15, 20, 30)  # H / spacing
-XSPH = 0.5
+ALPHA = 0.2
 SETTLE = 60.0  # in units of H / c
 TAIL = 1.0 / 3.0
 
 
 def scene(level: int, variant: str) -> dict:
     s = H / level
-    # viscous time-step limit at twice the acoustic one: 0.125 s^2 rho / mu = 2 * 0.4 s / c
-    mu = 0.125 * s * RHO * C / 0.8
     return {
-        "physics": {"pressure": variant, "stiffness": C * C, "viscosity": mu, "xsph": XSPH,
+        "physics": {"pressure": variant, "stiffness": C * C, "artificial_viscosity": ALPHA,
                     "gravity": [0.0, -G, 0.0]},
         "fluid": {"spacing": s, "box": [{"min": [-W / 2, 0.0, -W / 2], "max": [W / 2, H, W / 2]}]},
         "container": {"type": "box", "position": [0.0, 0.6 * H, 0.0], "size": [W, 1.2 * H, W],
@@ -49,10 +48,13 @@ def hydrostatic_error(y: np.ndarray, p: np.ndarray, rho: float, g: float, height
     ref = rho * g * (height - y)
     scale = rho * g * height
     b, a = np.polyfit(y, p, 1)
+    mid = (y > 0.25 * height) & (y < 0.75 * height)
+    b_mid = np.polyfit(y[mid], p[mid], 1)[0] if mid.sum() > 2 else float("nan")
     bottom = y < y.min() + 0.5 * layer
     return {
         "rel_l2": float(np.sqrt(np.mean((p - ref) ** 2)) / scale),
         "slope_ratio": float(-b / (rho * g)),
+        "slope_ratio_bulk": float(-b_mid / (rho * g)),  # middle half: away from floor and surface
         "surface_from_fit": float(-a / b) if b != 0 else None,
         "bottom_ratio": float(np.mean(p[bottom]) / np.mean(ref[bottom])),
     }

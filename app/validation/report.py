@@ -23,7 +23,8 @@ DETAILS = {
     "drop_oscillation": [("omega_ratio", "omega/omega_R {:.3f}"), ("decay_ratio", "decay/Lamb {:.2f}")],
     "laplace_pressure": [("dp_ratio", "dp/(2 sigma/R) {:.3f}"),
                          ("spurious_speed_max", "v_spurious {:.3g} m/s")],
-    "hydrostatic": [("slope_ratio", "slope/(-rho g) {:.3f}"), ("bottom_ratio", "p_bottom/ref {:.3f}")],
+    "hydrostatic": [("slope_ratio", "slope/(-rho g) {:.3f}"), ("slope_ratio_bulk", "bulk {:.3f}"),
+                    ("bottom_ratio", "p_bottom/ref {:.3f}")],
     "momentum": [("drift_P", "dP {:.2g}"), ("drift_L", "dL {:.2g}")],
     "cube_to_sphere": [("ratio_start", "start {:.3f}"), ("time_to_ratio_1_1", "t(ratio<1.1) {:.3f} s")],
 }
