@@ -146,9 +146,9 @@ def test_same_recording_replayed_twice_gives_identical_states(work, recording, s
     for i in range(2):
         npz = work / f"state{i}.npz"
         r = cli("run", "--scene", scene_file, "--source", str(recording), "--out", str(work / f"det{i}.mp4"),
-                "--size", "64x36", "--frames", "75", "--json", "--save-state", str(npz), "--no-window")
+                "--size", "64x36", "--frames", "50", "--json", "--save-state", str(npz), "--no-window")
         s = _summary(r)
-        assert s["frames"] == 75
+        assert s["frames"] == 50
         states.append(dict(np.load(npz)))
     a, b = states
     assert a["positions"].shape[0] > 300

@@ -5,7 +5,9 @@ Pure Python: nothing here starts Taichi or MediaPipe.
 
 from __future__ import annotations
 
+import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -116,7 +118,10 @@ def test_extends_overrides_key_by_key_and_detects_cycles(tmp_path):
 
 
 def test_scene_parsing_starts_neither_taichi_nor_mediapipe():
-    for n in scene.available():
-        scene.load(n)
-    assert "taichi" not in sys.modules or "sim.fluid" not in sys.modules
-    assert "mediapipe" not in sys.modules
+    # A fresh interpreter: other tests in this process may have started both already.
+    code = ("import sys\nfrom app import scene\nfor n in scene.available():\n    scene.load(n)\n"
+            "bad = [m for m in ('taichi', 'mediapipe', 'cv2') if m in sys.modules]\n"
+            "assert not bad, bad\n")
+    r = subprocess.run([sys.executable, "-c", code], cwd=Path(__file__).resolve().parent.parent,
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
