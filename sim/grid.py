@@ -84,20 +84,14 @@ class NeighbourGrid:
             self.slot[i] = self.start[c] + ti.atomic_add(self.fill[c], 1)
 
     def sort(self, x, n: int) -> None:
-        """Give each particle its slot in cell order (self.slot); `permute` applies it."""
+        """Give each particle its slot in cell order (self.slot); the owner of the particle
+        arrays applies it."""
         self._count(x, n)
         self._scan()
         if self.deterministic:
             self._scatter_serial(n)
         else:
             self._scatter_atomic(n)
-
-    @ti.kernel
-    def permute(self, src: ti.template(), tmp: ti.template(), n: ti.i32):
-        for i in range(n):
-            tmp[self.slot[i]] = src[i]
-        for i in range(n):
-            src[i] = tmp[i]
 
     @ti.func
     def gap(self, u: ti.f32, c: ti.i32) -> ti.f32:

@@ -27,6 +27,7 @@ from sim.kernels import (
 )
 
 vec3 = ti.math.vec3
+REDUCE_BLOCK = 256
 
 
 @ti.data_oriented
@@ -84,6 +85,7 @@ class Solver:
         self.rho = ti.field(ti.f32, shape=cap)
         self.p = ti.field(ti.f32, shape=cap)
         self.tmp3 = ti.Vector.field(3, ti.f32, shape=cap)
+        self.tmp3b = ti.Vector.field(3, ti.f32, shape=cap)
         self.tmpi = ti.field(ti.i32, shape=cap)
         if self.use_st:
             self.grad_rho = ti.Vector.field(3, ti.f32, shape=cap)
@@ -94,6 +96,7 @@ class Solver:
         # container pose at the start and the end of the substep, and the control inputs
         self.c_pos = ti.Vector.field(3, ti.f32, shape=2)
         self.c_yaw = ti.field(ti.f32, shape=2)
+        self.c_rot = ti.Vector.field(2, ti.f32, shape=2)  # cos, sin of the yaw
         self.c_vel = ti.Vector.field(3, ti.f32, shape=())
         self.c_omega = ti.field(ti.f32, shape=())
         self.force = ti.Vector.field(3, ti.f32, shape=())
@@ -102,6 +105,9 @@ class Solver:
         # reductions: max |v|^2, max |a|^2, max rho, sum of compression, non-finite count, outside count
         self.red_f = ti.field(ti.f32, shape=4)
         self.red_i = ti.field(ti.i32, shape=2)
+        blocks = (cap + REDUCE_BLOCK - 1) // REDUCE_BLOCK
+        self.red_block = ti.Vector.field(3, ti.f32, shape=blocks)
+        self.red_block_i = ti.Vector.field(2, ti.i32, shape=blocks)
         self.grid = NeighbourGrid(cap, cfg.world_min, cfg.world_max, h, cfg.max_neighbours,
                                   cfg.deterministic)
 
@@ -109,10 +115,20 @@ class Solver:
 
     def sort(self, n: int) -> None:
         self.grid.sort(self.x, n)
-        self.grid.permute(self.x, self.tmp3, n)
-        self.grid.permute(self.v, self.tmp3, n)
-        self.grid.permute(self.ids, self.tmpi, n)
+        self.reorder(n)
         self.grid.find_neighbours(self.x, n)
+
+    @ti.kernel
+    def reorder(self, n: ti.i32):
+        for i in range(n):
+            k = self.grid.slot[i]
+            self.tmp3[k] = self.x[i]
+            self.tmp3b[k] = self.v[i]
+            self.tmpi[k] = self.ids[i]
+        for i in range(n):
+            self.x[i] = self.tmp3[i]
+            self.v[i] = self.tmp3b[i]
+            self.ids[i] = self.tmpi[i]
 
     # --- container geometry ---------------------------------------------------------------------
 
@@ -120,8 +136,8 @@ class Solver:
     def surface(self, k: ti.i32, xw, t: ti.i32):
         """Wall k seen from world point xw with the container pose t (0 start, 1 end of substep):
         (distance inside, inward normal in world frame)."""
-        c = ti.cos(self.c_yaw[t])
-        s = ti.sin(self.c_yaw[t])
+        c = self.c_rot[t][0]
+        s = self.c_rot[t][1]
         local = walls.rotate_y(xw - self.c_pos[t], c, -s)
         d = 0.0
         nrm = vec3(0.0)
@@ -301,36 +317,52 @@ class Solver:
 
     @ti.kernel
     def reduce(self, n: ti.i32):
-        for k in range(4):
-            self.red_f[k] = 0.0
-        for k in range(2):
-            self.red_i[k] = 0
-        for i in range(n):
-            v = self.v[i]
-            a = self.tmp3[i]
-            x = self.x[i]
-            v2 = v.dot(v)
-            a2 = a.dot(a)
+        """Max speed, max acceleration, max density, and counts of non-finite and escaped
+        particles. Blocks of particles reduce in parallel, then one serial pass over the blocks:
+        contended float atomics cost as much as a density pass."""
+        nb = (n + REDUCE_BLOCK - 1) // REDUCE_BLOCK
+        for b in range(nb):
+            v2max = 0.0
+            a2max = 0.0
+            rmax = 0.0
             bad = 0
-            if not (v2 == v2 and v2 < 1e30 and a2 == a2 and x.dot(x) == x.dot(x)):
-                bad = 1
-            if bad == 1:
-                ti.atomic_add(self.red_i[0], 1)
-            else:
-                ti.atomic_max(self.red_f[0], v2)
-                ti.atomic_max(self.red_f[1], a2)
-                ti.atomic_max(self.red_f[2], self.rho[i])
             out = 0
-            for axis in ti.static(range(3)):
-                if x[axis] < self.world_lo[axis] or x[axis] > self.world_hi[axis]:
-                    out = 1
-            if ti.static(self.n_surfaces > 0):
-                for s in range(self.n_surfaces):
-                    dist, _nrm = self.surface(s, x, 1)
-                    if dist < -0.5 * self.h:
-                        out = 1
-            if out == 1:
-                ti.atomic_add(self.red_i[1], 1)
+            for i in range(b * REDUCE_BLOCK, ti.min(n, (b + 1) * REDUCE_BLOCK)):
+                v = self.v[i]
+                a = self.tmp3[i]
+                x = self.x[i]
+                v2 = v.dot(v)
+                a2 = a.dot(a)
+                if v2 == v2 and v2 < 1e30 and a2 == a2 and x.dot(x) == x.dot(x):
+                    v2max = ti.max(v2max, v2)
+                    a2max = ti.max(a2max, a2)
+                    rmax = ti.max(rmax, self.rho[i])
+                else:
+                    bad += 1
+                outside = 0
+                for axis in ti.static(range(3)):
+                    if x[axis] < self.world_lo[axis] or x[axis] > self.world_hi[axis]:
+                        outside = 1
+                if ti.static(self.n_surfaces > 0):
+                    for s in range(self.n_surfaces):
+                        dist, _nrm = self.surface(s, x, 1)
+                        if dist < -0.5 * self.h:
+                            outside = 1
+                out += outside
+            self.red_block[b] = ti.math.vec3(v2max, a2max, rmax)
+            self.red_block_i[b] = ti.math.ivec2(bad, out)
+        ti.loop_config(serialize=True)
+        for _ in range(1):
+            m = ti.math.vec3(0.0)
+            c = ti.math.ivec2(0)
+            for b in range(nb):
+                m = ti.max(m, self.red_block[b])
+                c += self.red_block_i[b]
+            self.red_f[0] = m[0]
+            self.red_f[1] = m[1]
+            self.red_f[2] = m[2]
+            self.red_i[0] = c[0]
+            self.red_i[1] = c[1]
 
     # --- host side ------------------------------------------------------------------------------
 
@@ -339,6 +371,8 @@ class Solver:
         self.c_pos[1] = pos1
         self.c_yaw[0] = yaw0
         self.c_yaw[1] = yaw1
+        self.c_rot[0] = [math.cos(yaw0), math.sin(yaw0)]
+        self.c_rot[1] = [math.cos(yaw1), math.sin(yaw1)]
         if dt > 0:
             self.c_vel[None] = [(b - a) / dt for a, b in zip(pos0, pos1, strict=True)]
             self.c_omega[None] = (yaw1 - yaw0) / dt
