@@ -21,6 +21,8 @@ from sim.seeding import seed
 from sim.solver import Solver
 from sim.state import FluidState
 
+# Past this the weakly compressible model no longer describes water: a failure, not a result.
+MAX_COMPRESSION = 2.0
 PHASES = ("grid", "density", "surface_tension", "forces", "xsph", "integrate")
 
 
@@ -203,6 +205,10 @@ class Fluid:
         self._vmax = float(math.sqrt(f[0]))
         self._amax = float(math.sqrt(f[1]))
         self._rho_max = float(f[2])
+        ratio = self._rho_max / self.cfg.rest_density
+        if ratio > MAX_COMPRESSION:
+            raise SimError(f"step {self.steps}: the fluid is compressed to {ratio:.2f} x its rest density "
+                           f"(more than {MAX_COMPRESSION}); the stiffness is too low for the forces on it")
         limit_speed = 20.0 * (self.cfg.sound_speed + math.sqrt(2 * 9.81 * self._world_height()))
         if self._vmax > limit_speed:
             raise SimError(f"step {self.steps}: the fluid exploded (max speed {self._vmax:.3g} m/s, "
