@@ -96,6 +96,15 @@ def test_shape_measures():
     assert abs(common.cube_extent_ratio(ball) - 1.0) < 0.05
 
 
+def test_cube_body_leaves_out_thrown_particles():
+    g = (np.arange(10, dtype=np.float64) - 4.5) * 0.1
+    cube = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    stray = np.vstack([cube, [[5.0, 0.0, 0.0]]])
+    kept = cube_to_sphere.body(stray, side=1.0)
+    assert len(kept) == len(cube)
+    assert common.cube_extent_ratio(kept) == pytest.approx(math.sqrt(3))
+
+
 def test_settle_time_interpolates():
     t = np.array([0.0, 1.0, 2.0])
     r = np.array([1.7, 1.3, 1.0])

@@ -2,7 +2,9 @@
 
 The cube holds the volume of a 1 cm sphere. Its shape is followed with the ratio of the mean
 extent along the cube diagonals to that along the axes (sqrt 3 for the cube, 1 for a sphere);
-the error is that ratio minus 1, averaged over the last tenth of one l = 2 period.
+the error is that ratio minus 1, averaged over the last tenth of one l = 2 period. Particles
+thrown off the body (beyond 1.5 times the cube's corner distance from the median centre) are
+counted and left out of the extents, which a single stray particle would otherwise decide.
 """
 
 from __future__ import annotations
@@ -47,12 +49,20 @@ def settle_time(t: np.ndarray, ratio: np.ndarray, level: float) -> float | None:
     return float(t[k - 1] + f * (t[k] - t[k - 1]))
 
 
+def body(x: np.ndarray, side: float = SIDE) -> np.ndarray:
+    """The particles within 1.5 corner distances (1.3 sides) of the median centre."""
+    x = np.asarray(x, np.float64)
+    r = np.linalg.norm(x - np.median(x, axis=0), axis=1)
+    return x[r <= 1.5 * 0.5 * math.sqrt(3.0) * side]
+
+
 def run(level: int, variant: str) -> dict:
     sc = scene(level, variant)
 
     def probe(state):
-        return {"t": state.time, "ratio": cube_extent_ratio(state.positions),
-                "axes": principal_axis_ratio(state.positions)}
+        b = body(state.positions)
+        return {"t": state.time, "ratio": cube_extent_ratio(b), "axes": principal_axis_ratio(b),
+                "ejected": len(state.positions) - len(b)}
 
     r = run_scene(sc, T_END, T_END / 100, probe)
     t = np.array([q["t"] for q in r.samples])
@@ -64,4 +74,5 @@ def run(level: int, variant: str) -> dict:
     return row(NAME, variant, r, final - 1.0, "final_extent_ratio_minus_1", ratio_start=float(y[0]),
                ratio_final=final, ratio_min=float(y.min()), time_to_ratio_1_1=settle_time(t, y, 1.1),
                principal_axis_ratio_final=float(r.samples[-1]["axes"]),
+               ejected_max=int(max(q["ejected"] for q in r.samples)),
                series={"t": thin(t.round(6).tolist()), "ratio": thin(y.round(5).tolist())})
