@@ -167,15 +167,19 @@ def _run(args) -> int:
     outs = []
     if args.out:
         outs.append(sinks.VideoSink(args.out, feed.fps, force=args.force))
+    present = None
     if window:
-        outs.append(sinks.WindowSink(args.window_size, fullscreen=args.fullscreen))
+        win = sinks.WindowSink(args.window_size, fullscreen=args.fullscreen)
+        outs.append(win)
+        present = win.size
     sink = sinks.TeeSink(outs)
     from app.loop import Kiosk
 
     hud = None if (args.no_hud or not k.hud) else wiring.hud_function()
     kiosk = Kiosk(fluid=parts.fluid, feed=feed, make_interaction=wiring.interaction_factory(sc),
                   pacer=pacer, renderer=parts.renderer, sink=sink, hud=hud, hint=k.hint,
-                  pace_wall=window and not live and not args.realtime, keep_records=args.json)
+                  pace_wall=window and not live and not args.realtime, present_size=present,
+                  keep_records=args.json)
     log.info("running scene %s on %s (%s, %.0f fps), slow motion %s", sc.name, spec,
              "live" if live else ("realtime" if args.realtime else "file"), feed.fps,
              "auto" if pacer.fixed is None else f"x{pacer.fixed:g}")

@@ -128,6 +128,7 @@ class Kiosk:
         hud=None,
         hint: str | None = None,
         pace_wall: bool = False,
+        present_size: tuple[int, int] | None = None,
         log_every: float = 5.0,
         keep_records: bool = True,
         on_frame: Callable[[int], None] | None = None,
@@ -145,6 +146,7 @@ class Kiosk:
         self.show_hud = hud is not None
         self.hint = hint
         self.pace_wall = pace_wall  # file source shown in a window: play at the file's rate
+        self.present_size = present_size  # scale to the window before the HUD: sharp text
         self.log_every = log_every
         self.keep_records = keep_records
         self.on_frame = on_frame
@@ -207,6 +209,10 @@ class Kiosk:
         tr = clock()
         if self.renderer is not None:
             img = self.renderer.frame(state.positions, state.container)
+            if self.present_size is not None:
+                from app.sinks import fit
+
+                img = fit(img, self.present_size)
             if self.show_hud and self.hud is not None:
                 img = self.hud(img, self._hud_lines(ff), self._skeleton(out), self.hint)
         render_wall = clock() - tr

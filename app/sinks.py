@@ -118,14 +118,11 @@ class WindowSink:
         self.frames = 0
 
     def write(self, img: np.ndarray) -> list[str]:
-        import cv2
-
         ti = self._ti
         cmds: list[str] = []
         if not self.gui.running:
             return ["quit"]
-        if img.shape[1] != self.size[0] or img.shape[0] != self.size[1]:
-            img = cv2.resize(img, self.size, interpolation=cv2.INTER_LINEAR)
+        img = fit(img, self.size)
         # ti.GUI wants (W, H, 3) with the origin at the bottom left.
         self.gui.set_image(np.ascontiguousarray(np.flip(img, 0).transpose(1, 0, 2)))
         self.gui.show()
@@ -144,6 +141,25 @@ class WindowSink:
             self.gui.close()
         except Exception:  # noqa: BLE001
             pass
+
+
+def fit(img: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """Scale an image to fit (width, height) keeping its aspect ratio; black bars fill the rest."""
+    import cv2
+
+    w, h = int(size[0]), int(size[1])
+    ih, iw = img.shape[:2]
+    if (iw, ih) == (w, h):
+        return img
+    s = min(w / iw, h / ih)
+    nw, nh = max(1, round(iw * s)), max(1, round(ih * s))
+    scaled = cv2.resize(img, (nw, nh), interpolation=cv2.INTER_LINEAR)
+    if (nw, nh) == (w, h):
+        return scaled
+    out = np.zeros((h, w, 3), np.uint8)
+    x0, y0 = (w - nw) // 2, (h - nh) // 2
+    out[y0:y0 + nh, x0:x0 + nw] = scaled
+    return out
 
 
 def screen_size() -> tuple[int, int] | None:
