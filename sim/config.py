@@ -34,7 +34,7 @@ class ContainerConfig:
     radius: float = 0.1  # glass inner radius
     height: float = 0.2  # glass wall height (drawn); the walls act up to the world's ceiling
     size: tuple[float, float, float] = (0.2, 0.2, 0.2)  # box inner size
-    friction: float = 0.1  # fraction of the tangential velocity removed on contact
+    friction: float = 0.0  # fraction of the tangential velocity removed per wall contact (0: free slip)
 
 
 @dataclass
