@@ -10,7 +10,7 @@ import numpy as np
 
 from gestures.config import DEFAULT, GestureConfig
 from gestures.filters import OneEuroFilter
-from gestures.types import TIPS, WRIST, HandObservation
+from gestures.types import PALM, TIPS, WRIST, HandObservation
 
 # A wave may translate the whole hand, pivot it about the wrist (the fingertips sweep) or about the
 # palm (the wrist sweeps, as in the shared derived clip); each of these points gets a detector.
@@ -28,6 +28,7 @@ class Sample:
     open: bool
     wrist: tuple[float, float] = (0.0, 0.0)
     tips: tuple[float, float] = (0.0, 0.0)  # mean of the four long fingertips
+    inside: bool = True  # the palm lies inside the image (its size is measured, not guessed)
 
     def point(self, name: str) -> tuple[float, float]:
         return (self.x, self.y) if name == "palm" else getattr(self, name)
@@ -129,9 +130,11 @@ class PushDetector:
         if not self.armed:
             self._rearm(s)
             return False
-        if s.t - self._start < cfg.push_settle_s + cfg.push_min_track_s or not s.open:
+        if s.t - self._start < cfg.push_settle_s + cfg.push_min_track_s or not s.open or not s.inside:
             return False
         base = min(self._samples, key=lambda p: p.pw)
+        if not base.inside:
+            return False
         if base.pw <= 0 or s.pw / base.pw < cfg.push_min_growth:
             return False
         if math.hypot(s.x - base.x, s.y - base.y) > cfg.push_max_lateral * base.pw:
@@ -207,8 +210,11 @@ class GestureClassifier:
         c = self._f["palm"](t, hand.palm_center_px, scale=pw)
         w = self._f["wrist"](t, px[WRIST], scale=pw)
         f = self._f["tips"](t, px[list(TIPS)].mean(axis=0), scale=pw)
+        m = self.cfg.edge_margin
+        palm = hand.landmarks[list(PALM), :2]
+        inside = bool(((palm >= m) & (palm <= 1.0 - m)).all())
         s = Sample(t, float(c[0]), float(c[1]), pw, hand.is_open,
-                   wrist=(float(w[0]), float(w[1])), tips=(float(f[0]), float(f[1])))
+                   wrist=(float(w[0]), float(w[1])), tips=(float(f[0]), float(f[1])), inside=inside)
         self.last = s
         out = []
         seen = [wd.update(s) for wd in self.waves]  # every detector sees every sample

@@ -41,6 +41,7 @@ class GestureConfig:
     push_max_lateral: float = 0.8
     push_min_open_fraction: float = 0.6
     push_settle_s: float = 0.25
+    edge_margin: float = 0.02  # a palm point this close to the image border: size unreliable, no push
     push_min_track_s: float = 0.3
     reacquire_gap_s: float = 0.1
     push_rearm_rate: float = 0.25

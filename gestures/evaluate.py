@@ -1,8 +1,9 @@
 """Labelled clips and the precision / recall / latency report (`python -m app gestures --report`).
 
 Labelled set: composited clips made at run time from real stills over real backgrounds (exact
-onsets known), the two derived clips of the shared media, and the ASL signer clips (except
-`thanks`, which looks like a push) as real negatives. Other shared clips are run and listed
+onsets known), the two derived clips of the shared media, one real clip of a hand reaching toward
+the camera (push, onset read off the video), and the ASL signer clips (except `thanks`, which
+looks like a push) as real negatives. Other shared clips are run and listed
 without labels. Needs cv2 and MediaPipe.
 """
 
@@ -63,6 +64,8 @@ def synthetic_specs() -> list[ClipSpec]:
         ClipSpec("push_long", OPEN_B, BG_PLEASE, z(1.0, 2.2, 0.6, 1.8), 2.5, [("push", 0.6)], 50),
         ClipSpec("push_small_hand", OPEN_C, BG_DARK, z(1.0, 1.6, 0.6, 1.0), 2.0, [("push", 0.6)], 45),
         ClipSpec("visit_wave_drag_push", OPEN_A, BG_BOOK, vm, vlen, [("wave", 0.3), ("push", push_at)], 70),
+        ClipSpec("wave_off_the_edge", OPEN_B, BG_WALK, w(1.2, amp=1.5), 4.0, [("wave", 0.3)], 100,
+                 centre=(420, 260)),
         ClipSpec("neg_pull_away", OPEN_A, BG_BOOK, z(1.8, 1.0, 0.6, 1.2), 2.5, [], 60),
         ClipSpec("neg_vertical_wave", OPEN_B, BG_PLEASE, w(1.5, amp=1.0, vertical=True), 3.0, [], 60),
         ClipSpec("neg_two_swipes", OPEN_A, BG_WALK, s(4.0, 0.3, 0.9, back=(2.1, 2.7)), 3.0, [], 55),
@@ -76,7 +79,7 @@ def synthetic_specs() -> list[ClipSpec]:
 @dataclass
 class ClipResult:
     name: str
-    kind: str  # "synthetic" | "derived" | "negative" | "unlabelled"
+    kind: str  # "synthetic" | "derived" | "real" | "negative" | "unlabelled"
     frames: int
     frames_with_hand: int
     events: list[tuple[float, str]]
@@ -170,7 +173,9 @@ def run_file(path: Path, kind: str, truth) -> ClipResult:
 
 def labelled_files(media: Path) -> list[tuple[Path, str, list]]:
     out = [(media / "derived" / "synth_wave_1p5hz.avi", "derived", [("wave", 0.0)]),
-           (media / "derived" / "synth_push_zoom1to2.2.avi", "derived", [("push", 0.5)])]
+           (media / "derived" / "synth_push_zoom1to2.2.avi", "derived", [("push", 0.5)]),
+           # a real hand reaching toward the camera; onset = frame 19, where its palm starts to grow
+           (media / "clips" / "mps__hand_landmarker_android_test_video.mp4", "real", [("push", 0.76)])]
     for p in sorted((media / "clips").glob("intelsv__asl_*.mkv")):
         if p.stem != "intelsv__asl_thanks":
             out.append((p, "negative", []))
