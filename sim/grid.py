@@ -7,8 +7,10 @@ contiguous run of sorted particles; rows whose y-z distance from the particle is
 skipped. That tests about 3 candidates per neighbour, against 6.4 for the 27 cells of edge h. The
 scan writes neighbour lists, which the later passes reuse.
 
-Deterministic mode scatters serially, so the order inside a cell (and with it every float sum)
-is the same on every run; otherwise the scatter is parallel with atomics (GPU).
+Deterministic mode keeps the particles of a cell in their previous order, so every float sum is
+the same on every run: on the CPU by a serial scatter (microseconds), on a GPU by an atomic
+scatter followed by a per-cell sort of the few particles of each cell. Without it the scatter is
+atomic and the order inside a cell varies from run to run.
 """
 
 
@@ -20,7 +22,7 @@ import taichi as ti
 @ti.data_oriented
 class NeighbourGrid:
     def __init__(self, capacity: int, world_min, world_max, h: float, max_neighbours: int,
-                 deterministic: bool):
+                 deterministic: bool, parallel_device: bool = False):
         self.h = float(h)
         self.cell_size = 0.5 * self.h
         self.origin = ti.math.vec3(*world_min)
@@ -29,6 +31,8 @@ class NeighbourGrid:
         self.num_cells = self.res[0] * self.res[1] * self.res[2]
         self.max_nb = int(max_neighbours)
         self.deterministic = bool(deterministic)
+        self.parallel_device = bool(parallel_device)
+        self.owner = ti.field(ti.i32, shape=capacity)  # slot -> particle (GPU deterministic mode)
         self.cell = ti.field(ti.i32, shape=capacity)
         self.slot = ti.field(ti.i32, shape=capacity)
         self.count = ti.field(ti.i32, shape=self.num_cells)
@@ -88,10 +92,29 @@ class NeighbourGrid:
         arrays applies it."""
         self._count(x, n)
         self._scan()
-        if self.deterministic:
+        if self.deterministic and not self.parallel_device:
             self._scatter_serial(n)
         else:
             self._scatter_atomic(n)
+            if self.deterministic:
+                self._sort_cells(n)
+
+    @ti.kernel
+    def _sort_cells(self, n: ti.i32):
+        for i in range(n):
+            self.owner[self.slot[i]] = i
+        for c in range(self.num_cells):
+            lo = self.start[c]
+            hi = self.start[c + 1]
+            for a in range(lo + 1, hi):  # insertion sort: a cell holds a handful of particles
+                key = self.owner[a]
+                b = a - 1
+                while b >= lo and self.owner[b] > key:
+                    self.owner[b + 1] = self.owner[b]
+                    b -= 1
+                self.owner[b + 1] = key
+        for k in range(n):
+            self.slot[self.owner[k]] = k
 
     @ti.func
     def gap(self, u: ti.f32, c: ti.i32) -> ti.f32:

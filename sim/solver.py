@@ -11,7 +11,7 @@ import math
 import numpy as np
 import taichi as ti
 
-from sim import pressure, surface_tension, viscosity, walls, xsph
+from sim import backend, pressure, surface_tension, viscosity, walls, xsph
 from sim.config import PhysicsConfig
 from sim.grid import NeighbourGrid
 from sim.kernels import (
@@ -109,7 +109,7 @@ class Solver:
         self.red_block = ti.Vector.field(3, ti.f32, shape=blocks)
         self.red_block_i = ti.Vector.field(2, ti.i32, shape=blocks)
         self.grid = NeighbourGrid(cap, cfg.world_min, cfg.world_max, h, cfg.max_neighbours,
-                                  cfg.deterministic)
+                                  cfg.deterministic, parallel_device=backend.is_gpu())
 
     # --- particle order ------------------------------------------------------------------------
 

@@ -160,3 +160,15 @@ def test_fixed_dt_that_becomes_unstable_is_a_sim_error():
     f.set_particles(f.state().positions, np.full((f.n, 3), 60.0, np.float32))
     with pytest.raises(sim.SimError, match="stable limit"):
         f.advance(1 / 30)
+
+
+def test_gpu_scatter_with_cell_sort_matches_the_serial_scatter():
+    # The deterministic path used on GPUs (atomic scatter + per-cell sort) gives the serial order.
+    runs = []
+    for parallel in (False, True):
+        f = sim.build(glass())
+        f.solver.grid.parallel_device = parallel
+        for k in range(4):
+            f.advance(1 / 30, sim.Control(container_position=(0.01 * k, 0.0, 0.0)))
+        runs.append(f.state().positions)
+    assert np.array_equal(runs[0], runs[1])
