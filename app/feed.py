@@ -239,33 +239,48 @@ class Feed:
 class RealtimeSource:
     """A file source played like a camera: frame k is due k / fps seconds after the start on the
     wall clock; the consumer waits for it, and when it is late it gets the newest due frame (the
-    older ones are skipped, as a camera that keeps only its newest frame would). For measuring the
-    live loop on recorded input; not deterministic."""
+    older ones are skipped, as a camera that keeps only its newest frame would). The frames are
+    decoded into memory first so that decoding speed does not count. For measuring the live loop
+    on recorded input; not deterministic."""
 
     is_live = False
+    max_frames = 900  # 30 s at 30 fps
 
     def __init__(self, src, *, clock: Callable[[], float] = time.monotonic,
                  sleep: Callable[[float], None] = time.sleep) -> None:
-        self.src = src
         self.fps = float(getattr(src, "fps", 30.0) or 30.0)
         self.size = getattr(src, "size", None)
         self._clock, self._sleep = clock, sleep
         self.skipped = 0
+        self.frames = []
+        try:
+            for f in src:
+                self.frames.append(f)
+                if len(self.frames) > self.max_frames:
+                    raise ValueError(f"--realtime plays at most {self.max_frames} frames; "
+                                     "this source is longer")
+        finally:
+            src.close()
 
     def __iter__(self):
-        start = t_first = None
-        period = 1.0 / self.fps
-        for frame in self.src:
+        frames = self.frames
+        if not frames:
+            return
+        t0 = frames[0].t
+        start = self._clock()
+        i = 0
+        while i < len(frames):
             now = self._clock()
-            if start is None:
-                start, t_first = now, frame.t
-            due = start + (frame.t - t_first)
-            if now >= due + period:  # the next frame is due already: this one is stale
-                self.skipped += 1
-                continue
+            k = i
+            while k + 1 < len(frames) and start + (frames[k + 1].t - t0) <= now:
+                k += 1
+            self.skipped += k - i
+            i = k
+            due = start + (frames[i].t - t0)
             if due > now:
                 self._sleep(due - now)
-            yield frame
+            yield frames[i]
+            i += 1
 
     def close(self) -> None:
-        self.src.close()
+        pass

@@ -43,6 +43,7 @@ class Summary:
     reconnects: int = 0
     first_frame_s: float | None = None  # wall seconds from loop start to the first frame out
     first_frame_age_s: float | None = None  # seconds from process start to the first frame out
+    steady_wall_s: float = 0.0  # wall seconds from the first frame out to the last
     factors: list[float] = field(default_factory=list)
     records: list[FrameRecord] = field(default_factory=list)
 
@@ -50,16 +51,24 @@ class Summary:
     def fps(self) -> float:
         return self.frames / self.wall_s if self.wall_s > 0 else 0.0
 
+    @property
+    def steady_fps(self) -> float:
+        """Frames per second after the first frame (which carries the kernels' compile time)."""
+        return (self.frames - 1) / self.steady_wall_s if self.frames > 1 and self.steady_wall_s > 0 else 0.0
+
     def as_dict(self) -> dict:
         ms_keys = sorted({k for r in self.records for k in r.ms})
-        mean_ms = {k: round(float(np.mean([r.ms.get(k, 0.0) for r in self.records])), 3) for k in ms_keys}
+        steady = self.records[1:] or self.records
+        mean_ms = {k: round(float(np.mean([r.ms.get(k, 0.0) for r in steady])), 3) for k in ms_keys}
+        factors = self.factors[1:] or self.factors
         return {
             "frames": self.frames, "wall_s": round(self.wall_s, 3), "fps": round(self.fps, 2),
+            "fps_steady": round(self.steady_fps, 2),
             "sim_time": round(self.sim_time, 4), "dropped": self.dropped, "resets": self.resets,
             "reconnects": self.reconnects,
-            "slow_motion_mean": round(float(np.mean(self.factors)), 3) if self.factors else None,
+            "slow_motion_mean": round(float(np.mean(factors)), 3) if factors else None,
             "slow_motion_last": self.factors[-1] if self.factors else None,
-            "ms_mean": mean_ms,
+            "ms_mean": mean_ms,  # per frame, after the first
         }
 
 
@@ -280,6 +289,8 @@ class Kiosk:
         if s.first_frame_s is None:
             s.first_frame_s = t_end - self._start
             s.first_frame_age_s = process_age()
+            self._first_end = t_end
+        s.steady_wall_s = t_end - self._first_end
         if self._last_frame_end is not None:
             dt = t_end - self._last_frame_end
             if dt > 0:
