@@ -39,6 +39,8 @@ def register(sub) -> None:
     p.add_argument("--in-process", action="store_true",
                    help="run every job in this process (faster start, no isolation from crashes)")
     p.add_argument("--timeout", type=float, default=900.0, help="seconds allowed per job (default 900)")
+    p.add_argument("--from-json", metavar="FILE",
+                   help="do not run anything: write the report for an earlier validation.json")
     p.set_defaults(func=_run)
 
 
@@ -95,6 +97,12 @@ def _run(args) -> int:
     cases, stability = _selected(args)
     out = Path(args.out)
     _check_out(out, args.force)
+    if args.from_json:
+        result = _load(Path(args.from_json))
+        _write(result, out, args.force)
+        if args.json:
+            print(json.dumps(result))
+        return 0
     if args.timeout <= 0:
         raise UserError("validate: --timeout must be > 0")
     jobs = _jobs(cases, stability, args.quick)
@@ -147,6 +155,21 @@ def _run(args) -> int:
     if args.json:
         print(json.dumps(result))
     return 1 if crashed else 0
+
+
+def _load(path: Path) -> dict:
+    try:
+        result = json.loads(path.read_text())
+    except OSError as e:
+        raise UserError(f"validate: cannot read {path}: {e.strerror or e}") from e
+    except ValueError as e:
+        raise UserError(f"validate: {path} is not JSON: {e}") from e
+    if not isinstance(result, dict) or not isinstance(result.get("cases"), list):
+        raise UserError(f"validate: {path} is not a validation result (no \"cases\" list)")
+    result.setdefault("stability", [])
+    result.setdefault("peer", None)
+    result.setdefault("meta", {})
+    return result
 
 
 def _write(result: dict, out: Path, force: bool) -> None:

@@ -142,3 +142,16 @@ def test_stability_entry_runs_and_reports_metrics():
         assert r["particles"] == 1 and r["leaked"] == 0
         for k in ("max_density_ratio", "max_speed", "energy_drift", "dt_min", "dt_max"):
             assert k in r
+
+
+def test_report_from_an_earlier_result(tmp_path, capsys):
+    src = tmp_path / "validation.json"
+    src.write_text(json.dumps(_fake_result()))
+    out = tmp_path / "again"
+    assert main(["validate", "--from-json", str(src), "--out", str(out)]) == 0
+    assert "| momentum | general | 8000 |" in (out / "report.md").read_text()
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    assert main(["validate", "--from-json", str(bad), "--out", str(tmp_path / "x")]) == 2
+    assert "is not JSON" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()

@@ -116,6 +116,10 @@ def markdown(result: dict) -> str:
         for s in result["stability"]:
             lines.append(f"| {s['case']} | {'yes' if s['ok'] else '**no**'} | {s.get('status', '-')} | "
                          f"{s.get('detail', '').replace('|', '/')} |")
+    lines += ["", "## How each case is set up", ""]
+    for case in CASES:
+        if any(r["case"] == case for r in result["cases"]):
+            lines.append(f"- **{case}**: {_setup_text(case)}")
     made = result.get("meta", {}).get("figures", [])
     figs = [f for f in ("dam_break_front.png", "shapes.png") if f in made]
     if figs:
@@ -135,6 +139,14 @@ def _widen(ax, decades: float = 1.0) -> None:
             set_(mid / f, mid * f)
         axis.set_major_locator(LogLocator(base=10))
         axis.set_minor_formatter(NullFormatter())
+
+
+def _setup_text(case: str) -> str:
+    """The case module's docstring, joined into one paragraph."""
+    import importlib
+
+    doc = importlib.import_module(f"app.validation.{case}").__doc__ or ""
+    return " ".join(doc.split())
 
 
 def plots(result: dict, folder: str) -> list[str]:
