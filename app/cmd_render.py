@@ -109,7 +109,7 @@ def _run(args) -> int:
     kiosk = Kiosk(fluid=parts.fluid, feed=feed, make_interaction=wiring.interaction_factory(sc),
                   pacer=pacer_for(sc, args, False, feed.fps), renderer=parts.renderer,
                   sink=_Deferred(video), hud=hud, hint=sc.kiosk.hint, keep_records=args.json,
-                  on_frame=progress)
+                  on_frame=progress, accepted_density_error=sc.accepted_density_error)
     try:
         summary = kiosk.run(args.frames)
         progress.end()

@@ -179,7 +179,8 @@ def _run(args) -> int:
     kiosk = Kiosk(fluid=parts.fluid, feed=feed, make_interaction=wiring.interaction_factory(sc),
                   pacer=pacer, renderer=parts.renderer, sink=sink, hud=hud, hint=k.hint,
                   pace_wall=window and not live and not args.realtime, present_size=present,
-                  keep_records=args.json)
+                  keep_records=args.json,
+                  accepted_density_error=sc.accepted_density_error)
     log.info("running scene %s on %s (%s, %.0f fps), slow motion %s", sc.name, spec,
              "live" if live else ("realtime" if args.realtime else "file"), feed.fps,
              "auto" if pacer.fixed is None else f"x{pacer.fixed:g}")

@@ -19,6 +19,8 @@ from app.pacing import Pacer
 
 log = logging.getLogger("waterdrop.loop")
 
+SETTLE_S = 0.5  # simulated seconds after a (re)start before density errors count
+
 
 @dataclass
 class FrameRecord:
@@ -44,6 +46,8 @@ class Summary:
     first_frame_s: float | None = None  # wall seconds from loop start to the first frame out
     first_frame_age_s: float | None = None  # seconds from process start to the first frame out
     steady_wall_s: float = 0.0  # wall seconds from the first frame out to the last
+    density_error_peak: float = 0.0  # largest max (rho - rho0) / rho0 at a frame's end, after SETTLE_S
+    substeps: list[int] = field(default_factory=list)
     factors: list[float] = field(default_factory=list)
     records: list[FrameRecord] = field(default_factory=list)
 
@@ -66,6 +70,8 @@ class Summary:
             "fps_steady": round(self.steady_fps, 2),
             "sim_time": round(self.sim_time, 4), "dropped": self.dropped, "resets": self.resets,
             "reconnects": self.reconnects,
+            "density_error_peak": round(self.density_error_peak, 5),
+            "substeps_mean": round(float(np.mean(self.substeps)), 2) if self.substeps else None,
             "slow_motion_mean": round(float(np.mean(factors)), 3) if factors else None,
             "slow_motion_last": self.factors[-1] if self.factors else None,
             "ms_mean": mean_ms,  # per frame, after the first
@@ -141,6 +147,7 @@ class Kiosk:
         log_every: float = 5.0,
         keep_records: bool = True,
         on_frame: Callable[[int], None] | None = None,
+        accepted_density_error: float | None = None,
         clock: Callable[[], float] = time.perf_counter,
         sleep: Callable[[float], None] = time.sleep,
     ) -> None:
@@ -159,6 +166,8 @@ class Kiosk:
         self.log_every = log_every
         self.keep_records = keep_records
         self.on_frame = on_frame
+        self.accepted_density_error = accepted_density_error
+        self._warned_density = False
         self._clock, self._sleep = clock, sleep
         cfg = fluid.cfg
         self._use_force = bool(getattr(cfg, "external_force", False))
@@ -291,6 +300,17 @@ class Kiosk:
             s.first_frame_age_s = process_age()
             self._first_end = t_end
         s.steady_wall_s = t_end - self._first_end
+        st = self.fluid.stats()
+        err = float(st.get("density_error_max", 0.0))
+        s.substeps.append(int(st.get("substeps", 0)))
+        # The seeded lattice needs a moment to settle; the scene's figure is for water in motion.
+        if float(state.time) >= SETTLE_S and err > s.density_error_peak:
+            s.density_error_peak = err
+            lim = self.accepted_density_error
+            if lim is not None and err > lim and not self._warned_density:
+                self._warned_density = True
+                log.warning("density error %.3f above the %.3f the scene accepts (frame %d)", err, lim,
+                            s.frames)
         if self._last_frame_end is not None:
             dt = t_end - self._last_frame_end
             if dt > 0:
@@ -305,7 +325,6 @@ class Kiosk:
             self.on_frame(s.frames)
         if t_end - self._last_log >= self.log_every:
             self._last_log = t_end
-            st = self.fluid.stats()
             log.info("frame %d: %.1f fps, slow-motion x%.2f, dropped %d, %s substeps, density error "
                      "max %.3f, state %s%s", s.frames, self._fps_ema or 0.0, self.pacer.factor,
                      self.pacer.dropped, st.get("substeps"), st.get("density_error_max", float("nan")),

@@ -124,7 +124,7 @@ def test_wave_then_push_headless_to_mp4(work, clip, scene_file):
     assert s["states"][0]["container_travel"] == 0.0  # nobody engaged: the glass stays put
     assert runs["engaged"]["container_travel"] > 0.02  # the glass followed the waving hand (m)
     # The density error stays inside what the scene accepts.
-    assert s["density_error_max"] <= s["accepted_density_error"]
+    assert 0.0 < s["density_error_peak"] <= s["accepted_density_error"]
     # The mp4: 180 frames at the requested size, readable, not blank.
     cap = cv2.VideoCapture(str(out))
     n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
