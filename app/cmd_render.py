@@ -100,7 +100,7 @@ def _run(args) -> int:
     sc = wiring.pick_scene(args.scene, exact=args.exact_scene)
     parts = wiring.build_parts(sc, size=args.size)
     from app.feed import Feed
-    from app.loop import Kiosk
+    from app.loop import ContainerDrive, Kiosk
 
     feed = Feed(lambda: src, tracker=tracker, live=False, threaded=not args.no_thread)
     video = sinks.VideoSink(args.out, feed.fps, force=args.force)
@@ -109,7 +109,8 @@ def _run(args) -> int:
     kiosk = Kiosk(fluid=parts.fluid, feed=feed, make_interaction=wiring.interaction_factory(sc),
                   pacer=pacer_for(sc, args, False, feed.fps), renderer=parts.renderer,
                   sink=_Deferred(video), hud=hud, hint=sc.kiosk.hint, keep_records=args.json,
-                  on_frame=progress, accepted_density_error=sc.accepted_density_error)
+                  on_frame=progress, accepted_density_error=sc.accepted_density_error,
+                  drive=ContainerDrive(sc.kiosk.container_max_speed, sc.kiosk.container_max_accel))
     try:
         summary = kiosk.run(args.frames)
         progress.end()

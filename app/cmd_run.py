@@ -173,14 +173,15 @@ def _run(args) -> int:
         outs.append(win)
         present = win.size
     sink = sinks.TeeSink(outs)
-    from app.loop import Kiosk
+    from app.loop import ContainerDrive, Kiosk
 
     hud = None if (args.no_hud or not k.hud) else wiring.hud_function()
     kiosk = Kiosk(fluid=parts.fluid, feed=feed, make_interaction=wiring.interaction_factory(sc),
                   pacer=pacer, renderer=parts.renderer, sink=sink, hud=hud, hint=k.hint,
                   pace_wall=window and not live and not args.realtime, present_size=present,
                   keep_records=args.json,
-                  accepted_density_error=sc.accepted_density_error)
+                  accepted_density_error=sc.accepted_density_error,
+                  drive=ContainerDrive(sc.kiosk.container_max_speed, sc.kiosk.container_max_accel))
     log.info("running scene %s on %s (%s, %.0f fps), slow motion %s", sc.name, spec,
              "live" if live else ("realtime" if args.realtime else "file"), feed.fps,
              "auto" if pacer.fixed is None else f"x{pacer.fixed:g}")

@@ -9,6 +9,7 @@ are dropped (counted, shown). A SimError resets the scene and the loop goes on.
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -76,6 +77,53 @@ class Summary:
             "slow_motion_last": self.factors[-1] if self.factors else None,
             "ms_mean": mean_ms,  # per frame, after the first
         }
+
+
+class ContainerDrive:
+    """Moves the container towards the hand's target with bounded speed and acceleration, in
+    simulated time.
+
+    The hand may start and stop abruptly (and a slow-motion factor shrinks the simulated frame),
+    but an impulsive wall velocity change dv compresses water by about dv / c (water hammer):
+    0.6 m/s against a 5 m/s sound speed is 12 %. Ramping the velocity at max_accel keeps the
+    compression near a L / c^2 instead. The container brakes so that it stops on the target,
+    and brakes to rest when the target goes away (the visitor let go)."""
+
+    def __init__(self, max_speed: float, max_accel: float) -> None:
+        self.max_speed, self.max_accel = float(max_speed), float(max_accel)
+        self.reset()
+
+    def reset(self) -> None:
+        self.pos: np.ndarray | None = None
+        self.vel = np.zeros(3)
+
+    def step(self, target, current, dt: float) -> tuple[float, float, float] | None:
+        """The container position at the end of a frame of dt simulated seconds."""
+        if self.pos is None:
+            if target is None:
+                return None
+            self.pos = np.asarray(current, dtype=np.float64).copy()
+        if dt <= 0.0:
+            return tuple(float(v) for v in self.pos)
+        if target is None:
+            want = np.zeros(3)
+        else:
+            d = np.asarray(target, dtype=np.float64) - self.pos
+            dist = float(np.linalg.norm(d))
+            # The fastest speed from which braking by max_accel * dt per frame still stops
+            # within dist: k frames of braking cover a dt^2 k (k + 1) / 2.
+            adt = self.max_accel * dt
+            k = (math.sqrt(1.0 + 8.0 * dist / (adt * dt)) - 1.0) / 2.0
+            speed = min(self.max_speed, adt * k, dist / dt)
+            want = d / dist * speed if dist > 1e-12 else np.zeros(3)
+        dv = want - self.vel
+        n = float(np.linalg.norm(dv))
+        lim = self.max_accel * dt
+        if n > lim:
+            dv *= lim / n
+        self.vel = self.vel + dv
+        self.pos = self.pos + self.vel * dt
+        return tuple(float(v) for v in self.pos)
 
 
 def process_age() -> float | None:
@@ -148,6 +196,7 @@ class Kiosk:
         keep_records: bool = True,
         on_frame: Callable[[int], None] | None = None,
         accepted_density_error: float | None = None,
+        drive: ContainerDrive | None = None,
         clock: Callable[[], float] = time.perf_counter,
         sleep: Callable[[float], None] = time.sleep,
     ) -> None:
@@ -167,6 +216,8 @@ class Kiosk:
         self.keep_records = keep_records
         self.on_frame = on_frame
         self.accepted_density_error = accepted_density_error
+        self.drive = drive
+        self._here = None  # the container's position after the last frame
         self._warned_density = False
         self._clock, self._sleep = clock, sleep
         cfg = fluid.cfg
@@ -186,6 +237,9 @@ class Kiosk:
     def reset_scene(self) -> None:
         self.fluid.reset()
         self.interaction = self._make_interaction()
+        if self.drive is not None:
+            self.drive.reset()
+        self._here = None
 
     def step(self) -> bool:
         """One frame. False when the source ended or the window asked to quit."""
@@ -210,6 +264,10 @@ class Kiosk:
         control = to_sim_control(getattr(out, "control", None), use_force=self._use_force,
                                  move_container=self._move_container, bounds=self._bounds)
         sim_dt = self.pacer.sim_interval(interval)
+        if self.drive is not None and self._move_container:
+            if self._here is None:
+                self._here = (self.fluid.state().container or {}).get("position", (0.0, 0.0, 0.0))
+            control.container_position = self.drive.step(control.container_position, self._here, sim_dt)
         ts = clock()
         try:
             self.fluid.advance(sim_dt, control)
@@ -223,6 +281,7 @@ class Kiosk:
             self.reset_scene()
         sim_wall = clock() - ts
         state = self.fluid.state()
+        self._here = (state.container or {}).get("position")
         img = None
         tr = clock()
         if self.renderer is not None:

@@ -32,7 +32,7 @@ TOP_TABLES = {"scene", "physics", "fluid", "container", "world", "render", "came
               "gestures", "kiosk"}
 SCENE_KEYS = {"name", "description", "accepted_density_error", "cpu_variant", "extends"}
 KIOSK_KEYS = {"attract_recording", "attract_after", "camera_retry", "slow_motion", "min_slow_motion",
-              "hint", "hud"}
+              "hint", "hud", "container_max_speed", "container_max_accel"}
 
 
 class SceneError(UserError):
@@ -48,6 +48,8 @@ class KioskConfig:
     min_slow_motion: float = 0.1  # the automatic factor never goes below this
     hint: str = "wave to start, push to stop"
     hud: bool = True
+    container_max_speed: float = 0.6  # m/s of simulated time
+    container_max_accel: float = 3.0  # m/s^2: the walls ramp up instead of hammering the water
 
 
 @dataclass
@@ -213,6 +215,9 @@ def _check_kiosk_table(path: Path, doc: dict, scene: Scene) -> None:
     if not isinstance(hint, str):
         raise SceneError(f"{path}: kiosk.hint: expected a string")
     k.hint = hint
+    for key in ("container_max_speed", "container_max_accel"):
+        if key in kt:
+            setattr(k, key, _num(path, f"kiosk.{key}", kt[key], 1e-3, 100.0))
     hud = kt.get("hud", True)
     if not isinstance(hud, bool):
         raise SceneError(f"{path}: kiosk.hud: expected true or false, got {hud!r}")

@@ -74,3 +74,33 @@ def test_factor_converges_when_cost_changes():
 def test_bad_fps_is_refused():
     with pytest.raises(ValueError):
         Pacer(fps=0.0)
+
+
+def test_container_drive_limits_speed_and_acceleration_and_stops_on_target():
+    import numpy as np
+
+    from app.loop import ContainerDrive
+
+    d = ContainerDrive(max_speed=0.6, max_accel=3.0)
+    assert d.step(None, (0.0, 0.0, 0.0), 1 / 30) is None  # nobody drives: leave it to the sim
+    dt = 1 / 60
+    pos, vel = [np.zeros(3)], [np.zeros(3)]
+    for _ in range(240):  # 4 s towards a target 0.5 m away
+        p = np.array(d.step((0.5, 0.0, 0.0), pos[-1], dt))
+        vel.append((p - pos[-1]) / dt)
+        pos.append(p)
+    v = np.array(vel)
+    a = np.diff(v, axis=0) / dt
+    assert np.linalg.norm(v, axis=1).max() <= 0.6 + 1e-9
+    assert np.linalg.norm(a, axis=1).max() <= 3.0 + 1e-6
+    assert pos[-1][0] == pytest.approx(0.5, abs=1e-3)  # arrived, no overshoot
+    assert max(p[0] for p in pos) <= 0.5 + 1e-3
+    # Target gone while moving: it brakes to rest at max_accel instead of stopping dead.
+    d2 = ContainerDrive(max_speed=0.6, max_accel=3.0)
+    p = np.zeros(3)
+    for _ in range(30):
+        p = np.array(d2.step((1.0, 0.0, 0.0), p, dt))
+    v0 = float(np.linalg.norm(d2.vel))
+    p1 = np.array(d2.step(None, p, dt))
+    assert float(np.linalg.norm(d2.vel)) == pytest.approx(v0 - 3.0 * dt, abs=1e-9)
+    assert p1[0] > p[0]
