@@ -24,6 +24,7 @@ KIND_NONE, KIND_GLASS, KIND_BOX = 0, 1, 2
 V2 = ti.types.ndarray(dtype=ti.math.vec3, ndim=2)
 V3 = ti.types.ndarray(dtype=ti.math.vec3, ndim=3)
 U3 = ti.types.ndarray(dtype=ti.u8, ndim=3)
+INNER_STEP = 2.0  # the back surface is seen only through refraction: march it coarser
 TILE = 8  # pixels per side of a screen tile holding a depth range of the fluid's surface
 
 
@@ -141,24 +142,29 @@ def march(dens: ti.template(), occ: ti.template(), o, d, t0, t1, dims, blocks,
     v = 0.0
     found = 0
     while t <= t1:
-        p = o + t * d
-        b = block_of(p, blocks)
+        b = block_of(o + t * d, blocks)
+        te = ti.min(block_exit(o, inv, b), t1)
         if occ[(b[0] * blocks[1] + b[1]) * blocks[2] + b[2]] == skip:
-            te = block_exit(o, inv, b)
             before = ti.max(te, t)
             v_before = -1.0
             t = before + 1e-3
         else:
-            v = sample(dens, p, dims)
-            crossed = v >= iso
-            if ti.static(leaving):
-                crossed = v < iso
-            if crossed:
-                found = 1
+            # fine steps up to the block's exit, without looking the block up again
+            if t > te:  # rounding put t on the block's far face: step over it
+                t += 1e-3
+            while t <= te:
+                v = sample(dens, o + t * d, dims)
+                crossed = v >= iso
+                if ti.static(leaving):
+                    crossed = v < iso
+                if crossed:
+                    found = 1
+                    break
+                before = t
+                v_before = v
+                t += step
+            if found:
                 break
-            before = t
-            v_before = v
-            t += step
     tc = t
     if found:
         lo = before
@@ -235,7 +241,7 @@ def shade_water(env: ti.template(), dens: ti.template(), grad: ti.template(), oc
     if ti.static(two_surface):
         hi = ti.Vector([dims[0] - 1.0, dims[1] - 1.0, dims[2] - 1.0])
         _t0, t_out = box_span(p1, d2, hi)
-        found, t2 = march(dens, occ, p1, d2, 0.05, t_out, dims, blocks, iso, step, nbisect, True)
+        found, t2 = march(dens, occ, p1, d2, 0.05, t_out, dims, blocks, iso, step * INNER_STEP, nbisect, True)
         if found == 0:
             t2 = t_out
         path = t2
