@@ -21,21 +21,24 @@ def bench_tracker(path: str, num_hands: int = 2, warmup: int = 5) -> dict:
     from gestures.sources import open_source
     from gestures.tracker import HandTracker
 
-    ms, hands = [], 0
+    ms, cpu, hands = [], [], 0
     with open_source(path) as src, HandTracker(num_hands=num_hands) as tr:
         for i, fr in enumerate(src):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             h = tr.observe(fr)
-            dt = time.perf_counter() - t0
+            dt, dc = time.perf_counter() - t0, time.process_time() - c0
             if i >= warmup:
                 ms.append(1000.0 * dt)
+                cpu.append(1000.0 * dc)
                 hands += bool(h)
         size, api = src.size, tr.api
     a = np.array(ms)
     return {"clip": os.path.basename(path), "width": size[0], "height": size[1], "num_hands": num_hands,
             "api": api, "frames": len(a), "frames_with_hand": hands,
             "ms_median": round(float(np.median(a)), 2), "ms_mean": round(float(a.mean()), 2),
-            "ms_p95": round(float(np.percentile(a, 95)), 2)}
+            "ms_p95": round(float(np.percentile(a, 95)), 2),
+            # CPU time of this process per frame (all threads): less sensitive to other load
+            "cpu_ms_median": round(float(np.median(cpu)), 2)}
 
 
 def bench_interaction(frames: int = 3000) -> dict:
@@ -70,8 +73,9 @@ def main() -> None:
     print(f"cpus {out['cpus']}, load average {out['load_avg']}")
     for r in rows:
         print(f"{r['clip']:32s} {r['width']}x{r['height']} num_hands={r['num_hands']} ({r['api']}): "
-              f"median {r['ms_median']} ms, mean {r['ms_mean']} ms, p95 {r['ms_p95']} ms over {r['frames']} "
-              f"frames ({r['frames_with_hand']} with a hand)")
+              f"wall median {r['ms_median']} ms, mean {r['ms_mean']} ms, p95 {r['ms_p95']} ms; "
+              f"CPU median {r['cpu_ms_median']} ms; {r['frames']} frames "
+              f"({r['frames_with_hand']} with a hand)")
     print(f"gesture layer (filter + classifiers + state machine): {out['interaction_us_per_frame']} us/frame")
 
 
