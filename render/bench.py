@@ -22,9 +22,20 @@ def lattice_spacing(particles: int, radius: float, fill: float) -> float:
 
 def sloshing_glass(particles: int = 10000, radius: float = 0.058, fill: float = 0.09,
                    seed: int = 0) -> tuple[np.ndarray, float]:
-    """Water in a glass whose surface is tilted and rippled, with a few drops above it: a frame
-    like the kiosk's. Returns (positions (N, 3) float32, spacing)."""
+    """Exactly `particles` particles of water in a glass whose surface is tilted and rippled, with
+    a few drops above it: a frame like the kiosk's. Returns (positions (N, 3) float32, spacing)."""
     s = lattice_spacing(particles, radius, fill)
+    while True:
+        pts = _sloshing_lattice(s, radius, fill)
+        if pts.shape[0] >= particles:
+            break
+        s *= 0.98
+    rng = np.random.RandomState(seed)
+    pts = pts[np.sort(rng.choice(pts.shape[0], particles, replace=False))]
+    return pts.astype(np.float32), s
+
+
+def _sloshing_lattice(s: float, radius: float, fill: float) -> np.ndarray:
     n = int(math.ceil(radius / s)) + 1
     g = (np.arange(-n, n + 1) + 0.5) * s
     gy = (np.arange(int(1.6 * fill / s)) + 0.5) * s
@@ -32,20 +43,15 @@ def sloshing_glass(particles: int = 10000, radius: float = 0.058, fill: float = 
     x, y, z = x.ravel(), y.ravel(), z.ravel()
     surface = fill + 0.25 * fill * (x / radius) + 0.006 * np.sin(x * 90.0) * np.cos(z * 70.0)
     keep = (x * x + z * z <= radius * radius) & (y <= surface)
-    pts = np.stack([x[keep], y[keep], z[keep]], axis=1)
-    rng = np.random.RandomState(seed)
-    drops = []
+    parts = [np.stack([x[keep], y[keep], z[keep]], axis=1)]
     for c in ((0.02, fill * 1.6, 0.01), (-0.015, fill * 1.45, -0.02), (0.035, fill * 1.75, -0.005)):
         r = 2.2 * s
         m = int(math.ceil(r / s))
         o = np.arange(-m, m + 1) * s
         dx, dy, dz = np.meshgrid(o, o, o, indexing="ij")
         d = np.stack([dx.ravel(), dy.ravel(), dz.ravel()], axis=1)
-        drops.append(d[(d * d).sum(1) <= r * r] + np.asarray(c))
-    pts = np.concatenate([pts, *drops])
-    if pts.shape[0] > particles:
-        pts = pts[np.sort(rng.choice(pts.shape[0], particles, replace=False))]
-    return pts.astype(np.float32), s
+        parts.append(d[(d * d).sum(1) <= r * r] + np.asarray(c))
+    return np.concatenate(parts)
 
 
 def bench_config(width: int, height: int) -> RenderConfig:
@@ -67,8 +73,11 @@ def psnr(a: np.ndarray, b: np.ndarray) -> float:
 
 def bench_rows(sizes=((640, 360), (1280, 720)), particles: int = 10000, frames: int = 20,
                reference: bool = True) -> list[dict]:
-    """One row per image size: median ms per frame, volume build and ray cast separately, and the
-    PSNR of the fast render against the reference render of the same frame."""
+    """One row per image size: median ms per frame, volume build and ray cast separately (wall
+    clock), the process's CPU ms per frame (shows how much of the machine it got), and the PSNR
+    of the fast render against the reference render of the same frame: `psnr_db` with the same
+    density grid (fine march, many bisection steps), `psnr_fine_grid_db` also with half the
+    voxel size."""
     from render.renderer import Renderer
     from sim import backend
 
@@ -78,23 +87,29 @@ def bench_rows(sizes=((640, 360), (1280, 720)), particles: int = 10000, frames: 
         rc = bench_config(w, h)
         r = Renderer(rc, spacing)
         img = r.frame(pos, GLASS)
-        total, vol, ray = [], [], []
+        total, cpu, vol, ray = [], [], [], []
         for _ in range(frames):
+            c0 = time.process_time()
             t0 = time.perf_counter()
             img = r.frame(pos, GLASS)
             total.append((time.perf_counter() - t0) * 1e3)
+            cpu.append((time.process_time() - c0) * 1e3)
             vol.append(r.timings["ms_volume"])
             ray.append(r.timings["ms_raycast"])
         row = {"width": w, "height": h, "particles": int(pos.shape[0]),
                "ms_per_frame": round(float(np.median(total)), 2),
                "ms_volume": round(float(np.median(vol)), 2),
                "ms_raycast": round(float(np.median(ray)), 2),
+               "ms_per_frame_min": round(float(np.min(total)), 2),
+               "cpu_ms_per_frame": round(float(np.median(cpu)), 2),
                "frames": frames, "backend": backend.backend()}
         if reference:
-            ref = Renderer(reference_config(rc), spacing, tiles=False)
-            t0 = time.perf_counter()
-            ref_img = ref.frame(pos, GLASS)
-            row["ms_reference"] = round((time.perf_counter() - t0) * 1e3, 1)
-            row["psnr_db"] = round(psnr(img, ref_img), 2)
+            for key, fine in (("psnr_db", False), ("psnr_fine_grid_db", True)):
+                ref = Renderer(reference_config(rc, fine), spacing, tiles=False)
+                t0 = time.perf_counter()
+                ref_img = ref.frame(pos, GLASS)
+                if not fine:
+                    row["ms_reference"] = round((time.perf_counter() - t0) * 1e3, 1)
+                row[key] = round(psnr(img, ref_img), 2)
         rows.append(row)
     return rows
