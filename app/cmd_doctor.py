@@ -167,6 +167,20 @@ def check_output(c: Checks, folder: str) -> None:
         c.add("output", False, f"{p}: {e.strerror}", "run from a writable folder or give --out-dir")
 
 
+def plan(c: Checks) -> None:
+    """What `make run` would do here, from the checks above."""
+    from sim import backend
+
+    rows = {r["check"]: r for r in c.rows}
+    cam = rows.get("camera", {}).get("ok")
+    sc = scenes.load(scenes.DEFAULT_SCENE)
+    name = sc.name if backend.is_gpu() or not sc.cpu_variant else sc.cpu_variant
+    src = "webcam:0" if cam else (str(wiring.bundled_recording() or "no recording"))
+    out = "a window" if rows.get("display", {}).get("ok") else "waterdrop-run.mp4 (no display)"
+    c.add("kiosk", c.essential_ok, f"make run: scene {name}, source {src}, to {out}",
+          "fix the FAIL lines marked essential above", essential=False)
+
+
 def _run(args) -> int:
     c = Checks()
     check_python(c)
@@ -176,6 +190,7 @@ def _run(args) -> int:
     check_cameras(c, args.cameras)
     check_model(c)
     check_backend(c)
+    plan(c)
     if args.json:
         json.dump({"ok": c.essential_ok, "checks": c.rows}, sys.stdout)
         sys.stdout.write("\n")

@@ -105,3 +105,23 @@ def test_every_command_has_help(cmd):
     r = cli(cmd, "--help")
     assert r.returncode == 0, r.stderr
     assert "usage:" in r.stdout
+
+
+def test_doctor_reports_every_check_as_json(tmp_path):
+    import json
+
+    r = cli("doctor", "--json", "--out-dir", str(tmp_path), timeout=120)
+    d = json.loads(r.stdout)
+    rows = {row["check"]: row for row in d["checks"]}
+    for name in ("python", "taichi", "mediapipe", "backend", "gpu", "camera", "display", "hand model",
+                 "scenes", "recording", "output", "kiosk"):
+        assert name in rows, name
+    assert rows["backend"]["ok"] and rows["hand model"]["ok"] and rows["output"]["ok"]
+    assert r.returncode == (0 if d["ok"] else 1)
+    for row in d["checks"]:  # every failure comes with a hint
+        assert row["ok"] or row["hint"], row
+    lines = [x for x in r.stderr.splitlines() if x.startswith(("OK  ", "FAIL"))]
+    assert len(lines) == len(d["checks"])
+    bad = tmp_path / "missing"
+    r2 = cli("doctor", "--out-dir", str(bad), timeout=120)
+    assert r2.returncode == 1 and "FAIL  output" in r2.stderr
