@@ -81,7 +81,7 @@ class Renderer:
         self.tmp_b = ti.ndarray(ti.f32, shape=cells)
         self.dens = ti.ndarray(ti.f32, shape=cells)
         self.grad = ti.Vector.ndarray(3, ti.f32, shape=cells)
-        self.occ = ti.ndarray(ti.i8, shape=nb * nb * nb)
+        self.occ = ti.ndarray(ti.i32, shape=nb * nb * nb)  # i32: 8-bit storage is optional on Vulkan
         self.weights = ti.ndarray(ti.f32, shape=2 * volume.MAX_RADIUS + 1)
         self._weights_key = None
         self.use_tiles = tiles

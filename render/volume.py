@@ -24,7 +24,7 @@ MAX_RADIUS = 64  # largest blur radius, in voxels
 # Array types of the kernels' arguments (ndarrays: the kernels compile once, whatever the sizes).
 F1 = ti.types.ndarray(dtype=ti.f32, ndim=1)
 I1 = ti.types.ndarray(dtype=ti.i32, ndim=1)
-B1 = ti.types.ndarray(dtype=ti.i8, ndim=1)
+B1 = ti.types.ndarray(dtype=ti.i32, ndim=1)  # block classes
 V1 = ti.types.ndarray(dtype=ti.math.vec3, ndim=1)
 
 
@@ -177,4 +177,4 @@ def classify_blocks(dens: F1, occ: B1,
             s = EMPTY
         elif lo >= iso:
             s = FULL
-        occ[(bi * blocks[1] + bj) * blocks[2] + bk] = ti.cast(s, ti.i8)
+        occ[(bi * blocks[1] + bj) * blocks[2] + bk] = s
