@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import logging
+import threading
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -43,11 +44,67 @@ class _Opened:
         self.src = src
         self.it: Iterator = iter(src)
 
+    def next(self, timeout: float | None = None):
+        """The next frame; None only for a camera read in a thread that gave nothing in time."""
+        return next(self.it)
+
     def close(self) -> None:
         try:
             self.src.close()
         except Exception:  # noqa: BLE001 - closing a broken camera must not stop the kiosk
             log.debug("closing source failed", exc_info=True)
+
+
+class _CameraReader(_Opened):
+    """A live source read in its own thread, keeping only the newest frame, so a camera that
+    stalls (a driver reconnecting, a device unplugged that has not errored yet) never blocks
+    the loop: `next(timeout)` returns None when no new frame came in time."""
+
+    def __init__(self, src) -> None:
+        super().__init__(src)
+        self._cond = threading.Condition()
+        self._latest = None
+        self._seq = self._seen = 0
+        self._error: BaseException | None = None
+        self._done = self._stop = False
+        self._thread = threading.Thread(target=self._read, name="camera", daemon=True)
+        self._thread.start()
+
+    def _read(self) -> None:
+        try:
+            for frame in self.it:
+                with self._cond:
+                    self._latest = frame
+                    self._seq += 1
+                    self._cond.notify_all()
+                if self._stop:
+                    return
+        except BaseException as e:  # noqa: BLE001 - handed to the loop's thread
+            self._error = e
+        finally:
+            with self._cond:
+                self._done = True
+                self._cond.notify_all()
+
+    def next(self, timeout: float | None = None):
+        deadline = time.monotonic() + (timeout if timeout is not None else 1e9)
+        with self._cond:
+            while self._seq == self._seen and not self._done:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return None
+                self._cond.wait(left)
+            if self._seq != self._seen:
+                self._seen = self._seq  # frames overwritten meanwhile were stale: dropped
+                return self._latest
+            if self._error is not None:
+                raise self._error
+            raise StopIteration
+
+    def close(self) -> None:
+        self._stop = True
+        super().close()
+        self._thread.join(timeout=2.0)
 
 
 class Feed:
@@ -62,6 +119,8 @@ class Feed:
         open_attract: Callable[[], object] | None = None,
         attract_after: float = 20.0,
         threaded: bool = True,
+        camera_thread: bool = True,
+        stall_after: float = 5.0,
         clock: Callable[[], float] = time.monotonic,
         sleep: Callable[[float], None] = time.sleep,
     ) -> None:
@@ -71,9 +130,12 @@ class Feed:
         self._retry = retry
         self._open_attract = open_attract
         self._attract_after = attract_after
-        self._main: _Opened | None = _Opened(open_source())  # the first open must work: bad input
-        src = self._main.src
+        src = open_source()  # the first open must work: a failure here is bad input
         self.live = bool(getattr(src, "is_live", False)) if live is None else live
+        # A camera gets its own reader thread (never blocks the loop); files are read in order.
+        self._camera_thread = camera_thread and self.live
+        self._stall_after = stall_after
+        self._main: _Opened | None = self._wrap(src)
         self.fps = float(fps or getattr(src, "fps", 0) or 30.0)
         self.size = getattr(src, "size", None)
         self.lost_since: float | None = None
@@ -87,6 +149,7 @@ class Feed:
         self._attract_hands: list = []
         self._ended = False
         self._pool = ThreadPoolExecutor(1, thread_name_prefix="track") if threaded else None
+        self._last_frame_at = clock()
         self._pending: Future | None = None
 
     # --- the public side ---------------------------------------------------------------------
@@ -120,6 +183,9 @@ class Feed:
 
     # --- one frame (runs in the worker thread) -----------------------------------------------
 
+    def _wrap(self, src) -> _Opened:
+        return _CameraReader(src) if self._camera_thread else _Opened(src)
+
     def _produce(self) -> FeedFrame | None:
         if self._ended:
             return None
@@ -134,7 +200,9 @@ class Feed:
     def _read_main(self) -> FeedFrame | None:
         if self._main is not None:
             try:
-                frame = next(self._main.it)
+                frame = self._main.next(timeout=max(2.5 / self.fps, 0.1))
+                if frame is None:  # the camera is late: keep the scene going meanwhile
+                    return self._stalled_frame()
             except StopIteration:
                 if not self.live:
                     return None
@@ -144,8 +212,18 @@ class Feed:
                     raise
                 self._lose(f"{type(e).__name__}: {e}")
             else:
+                self._last_frame_at = self._clock()
                 return self._observe(frame)
         return self._lost_frame()
+
+    def _stalled_frame(self) -> FeedFrame:
+        now = self._clock()
+        if now - self._last_frame_at > self._stall_after:
+            self._lose(f"no frame for {now - self._last_frame_at:.1f} s")
+            return self._lost_frame()
+        self._synthetic += 1
+        return FeedFrame(t=now, index=-self._synthetic, image=None, hands=[],
+                         notice="camera not responding")
 
     def _observe(self, frame) -> FeedFrame:
         hands = frame.hands
@@ -180,10 +258,11 @@ class Feed:
         if now >= self._next_retry:
             self._next_retry = now + self._retry
             try:
-                self._main = _Opened(self._open_source())
+                self._main = self._wrap(self._open_source())
             except Exception as e:  # noqa: BLE001
                 log.debug("camera retry failed: %s", e)
             else:
+                self._last_frame_at = now
                 self.reconnects += 1
                 gone = now - (self.lost_since or now)
                 log.info("camera back after %.1f s", gone)

@@ -86,7 +86,8 @@ def test_camera_loss_keeps_frames_coming_and_recovers(threaded):
         opened.append(cam)
         return cam
 
-    feed = Feed(open_camera, live=True, retry=1.0, threaded=threaded, clock=clock, sleep=clock.sleep)
+    feed = Feed(open_camera, live=True, retry=1.0, threaded=threaded, camera_thread=False, clock=clock,
+                sleep=clock.sleep)
     frames = [feed.next() for _ in range(200)]
     feed.close()
     assert all(f is not None for f in frames)  # never ends: a kiosk does not exit on camera loss
@@ -134,8 +135,8 @@ def test_attract_mode_after_quiet_spell_and_visitor_takes_over():
     def hands(i):
         return [_hand(0.6)] if i >= visitor_from else []
 
-    feed = Feed(lambda: Camera(clock, hands=hands), live=True, threaded=False, clock=clock,
-                sleep=clock.sleep, open_attract=lambda: Recording(30), attract_after=20.0)
+    feed = Feed(lambda: Camera(clock, hands=hands), live=True, threaded=False, camera_thread=False,
+                clock=clock, sleep=clock.sleep, open_attract=lambda: Recording(30), attract_after=20.0)
     frames = [feed.next() for _ in range(30 * 27)]
     feed.close()
     attract = [i for i, f in enumerate(frames) if f.attract]
@@ -156,7 +157,8 @@ def test_broken_attract_recording_turns_attract_off_without_stopping():
     def bad():
         raise ValueError("demo.jsonl: line 3: not JSON")
 
-    feed = Feed(lambda: Camera(clock), live=True, threaded=False, clock=clock, sleep=clock.sleep,
+    feed = Feed(lambda: Camera(clock), live=True, threaded=False, camera_thread=False, clock=clock,
+                sleep=clock.sleep,
                 open_attract=bad, attract_after=1.0)
     frames = [feed.next() for _ in range(90)]
     assert all(f is not None and not f.attract for f in frames)
@@ -172,3 +174,64 @@ def test_realtime_source_skips_stale_frames():
     assert got[0] == 0 and got[-1] >= 27
     assert src.skipped > 10
     assert len(got) + src.skipped == 30
+
+
+class StallingCamera:
+    """A real-time camera (30 fps) that stops delivering for `stall` seconds after 10 frames,
+    without raising: what a webcam driver does while it reconnects."""
+
+    is_live = True
+    fps = 30.0
+
+    def __init__(self, stall: float) -> None:
+        self.stall = stall
+        self.closed = False
+
+    def __iter__(self):
+        import time
+
+        for i in range(60):
+            time.sleep(self.stall if i == 10 else 1 / 30)
+            if self.closed:
+                return
+            yield Frame(index=i, t=time.monotonic(), image=None, hands=[])
+
+    def close(self) -> None:
+        self.closed = True
+
+
+def test_a_stalled_camera_never_blocks_the_loop():
+    import time
+
+    feed = Feed(lambda: StallingCamera(0.8), live=True, threaded=False)
+    got, gaps = [], []
+    t_prev = time.monotonic()
+    while len([f for f in got if f.index >= 0]) < 20:
+        f = feed.next()
+        now = time.monotonic()
+        gaps.append(now - t_prev)
+        t_prev = now
+        got.append(f)
+    feed.close()
+    stalled = [f for f in got if f.index < 0]
+    assert stalled and all(f.notice == "camera not responding" for f in stalled)
+    # Frames kept coming during the 0.8 s stall, at most ~0.1 s apart.
+    assert max(gaps[1:]) < 0.3
+    assert feed.reconnects == 0  # short stall: the same camera carries on
+    assert [f.index for f in got if f.index >= 0][:12] == list(range(12))
+
+
+def test_a_camera_stalled_too_long_is_reopened():
+    tries = {"n": 0}
+
+    def open_camera():
+        tries["n"] += 1
+        return StallingCamera(30.0 if tries["n"] == 1 else 0.0)
+
+    feed = Feed(open_camera, live=True, threaded=False, stall_after=0.5, retry=0.2)
+    got = []
+    while len([f for f in got if f.index >= 0]) < 25:
+        got.append(feed.next())
+    feed.close()
+    assert tries["n"] == 2 and feed.reconnects == 1
+    assert any(f.notice == "camera lost - reconnecting" for f in got)

@@ -100,7 +100,8 @@ def test_camera_loss_keeps_the_scene_running_and_recovers(tmp_path):
             raise OSError("cannot open camera 0")
         return Camera(clock, fail_after=None)
 
-    feed = Feed(open_camera, live=True, retry=1.0, threaded=False, clock=clock, sleep=clock.sleep)
+    feed = Feed(open_camera, live=True, retry=1.0, threaded=False, camera_thread=False, clock=clock,
+                sleep=clock.sleep)
     hud = HudSpy()
     kiosk = Kiosk(fluid=fluid, feed=feed, make_interaction=lambda: Interaction(sc.control_mapping()),
                   pacer=Pacer(fps=30.0, fixed=1.0), renderer=Picture(), hud=hud, clock=clock,
