@@ -20,22 +20,26 @@ def lattice_spacing(particles: int, radius: float, fill: float) -> float:
     return (math.pi * radius * radius * fill / particles) ** (1.0 / 3.0)
 
 
-def sloshing_glass(particles: int = 10000, radius: float = 0.058, fill: float = 0.09,
-                   seed: int = 0) -> tuple[np.ndarray, float]:
+def sloshing_glass(particles: int = 10000, radius: float = 0.058,
+                   fill: float = 0.09) -> tuple[np.ndarray, float]:
     """Exactly `particles` particles of water in a glass whose surface is tilted and rippled, with
     a few drops above it: a frame like the kiosk's. Returns (positions (N, 3) float32, spacing)."""
     s = lattice_spacing(particles, radius, fill)
-    while True:
-        pts = _sloshing_lattice(s, radius, fill)
-        if pts.shape[0] >= particles:
-            break
-        s *= 0.98
-    rng = np.random.RandomState(seed)
-    pts = pts[np.sort(rng.choice(pts.shape[0], particles, replace=False))]
-    return pts.astype(np.float32), s
+    lo, hi = 0.5 * fill, 2.0 * fill  # water height giving at least `particles`, found by bisection
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        body, drops = _sloshing_lattice(s, radius, mid)
+        if body.shape[0] + drops.shape[0] >= particles:
+            hi = mid
+        else:
+            lo = mid
+    body, drops = _sloshing_lattice(s, radius, hi)
+    keep = particles - drops.shape[0]  # the few extra particles go from the top of the water
+    body = body[np.sort(np.argsort(body[:, 1], kind="stable")[:keep])]
+    return np.concatenate([body, drops]).astype(np.float32), s
 
 
-def _sloshing_lattice(s: float, radius: float, fill: float) -> np.ndarray:
+def _sloshing_lattice(s: float, radius: float, fill: float) -> tuple[np.ndarray, np.ndarray]:
     n = int(math.ceil(radius / s)) + 1
     g = (np.arange(-n, n + 1) + 0.5) * s
     gy = (np.arange(int(1.6 * fill / s)) + 0.5) * s
@@ -43,15 +47,16 @@ def _sloshing_lattice(s: float, radius: float, fill: float) -> np.ndarray:
     x, y, z = x.ravel(), y.ravel(), z.ravel()
     surface = fill + 0.25 * fill * (x / radius) + 0.006 * np.sin(x * 90.0) * np.cos(z * 70.0)
     keep = (x * x + z * z <= radius * radius) & (y <= surface)
-    parts = [np.stack([x[keep], y[keep], z[keep]], axis=1)]
-    for c in ((0.02, fill * 1.6, 0.01), (-0.015, fill * 1.45, -0.02), (0.035, fill * 1.75, -0.005)):
+    body = np.stack([x[keep], y[keep], z[keep]], axis=1)
+    drops = []
+    for c in ((0.02, 0.144, 0.01), (-0.015, 0.13, -0.02), (0.035, 0.157, -0.005)):
         r = 2.2 * s
         m = int(math.ceil(r / s))
         o = np.arange(-m, m + 1) * s
         dx, dy, dz = np.meshgrid(o, o, o, indexing="ij")
         d = np.stack([dx.ravel(), dy.ravel(), dz.ravel()], axis=1)
-        parts.append(d[(d * d).sum(1) <= r * r] + np.asarray(c))
-    return np.concatenate(parts)
+        drops.append(d[(d * d).sum(1) <= r * r] + np.asarray(c))
+    return body, np.concatenate(drops)
 
 
 def bench_config(width: int, height: int) -> RenderConfig:

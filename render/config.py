@@ -3,6 +3,20 @@
 `RenderConfig.from_scene(scene)` reads the `render`, `camera` and `environment` tables of a scene
 dict. Each bad value raises RenderConfigError naming the key, e.g.
 "render.width: expected an integer in [16, 7680], got 'big'".
+
+[render]      width, height (pixels; independent of the window, which scales the picture);
+              iso (0..0.95, surface level of the density, 1 = fluid interior); voxel (grid voxel,
+              in particle spacings); smoothing (stamp sigma, in spacings); max_grid (voxels per
+              axis at most; voxels grow when the fluid spreads further); step (march step, voxels);
+              bisection (steps towards the surface, then one secant step);
+              refraction = "two_surface" (the paper: back surface marched, exact Fresnel with total
+              internal reflection on the way out) | "single" (one refraction, no back surface);
+              absorption = [r, g, b] Beer-Lambert coefficients in 1/m ([0, 0, 0] compiles it out);
+              container = true | false (draw the glass/box; false compiles it out).
+[camera]      position, target (m, y up), fov (vertical, degrees).
+[environment] kind = "procedural" (sky gradient, clouds, sun, grass) | "cubemap" (files: six images
+              +x, -x, +y, -y, +z, -z) | "equirect" (file: one 2:1 image); sun_direction (procedural);
+              resolution (width of the baked map; the tracer samples a cube map of resolution / 4).
 """
 
 from __future__ import annotations
