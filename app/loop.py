@@ -48,8 +48,11 @@ class Summary:
     first_frame_age_s: float | None = None  # seconds from process start to the first frame out
     steady_wall_s: float = 0.0  # wall seconds from the first frame out to the last
     density_error_peak: float = 0.0  # largest max (rho - rho0) / rho0 at a frame's end, after SETTLE_S
-    substeps: list[int] = field(default_factory=list)
-    factors: list[float] = field(default_factory=list)
+    # Running sums over the frames after the first (a kiosk runs for days: no per-frame lists).
+    factor_sum: float = 0.0
+    substeps_sum: int = 0
+    steady_frames: int = 0
+    factor_last: float | None = None
     records: list[FrameRecord] = field(default_factory=list)
 
     @property
@@ -65,16 +68,16 @@ class Summary:
         ms_keys = sorted({k for r in self.records for k in r.ms})
         steady = self.records[1:] or self.records
         mean_ms = {k: round(float(np.mean([r.ms.get(k, 0.0) for r in steady])), 3) for k in ms_keys}
-        factors = self.factors[1:] or self.factors
+        n = self.steady_frames
         return {
             "frames": self.frames, "wall_s": round(self.wall_s, 3), "fps": round(self.fps, 2),
             "fps_steady": round(self.steady_fps, 2),
             "sim_time": round(self.sim_time, 4), "dropped": self.dropped, "resets": self.resets,
             "reconnects": self.reconnects,
             "density_error_peak": round(self.density_error_peak, 5),
-            "substeps_mean": round(float(np.mean(self.substeps)), 2) if self.substeps else None,
-            "slow_motion_mean": round(float(np.mean(factors)), 3) if factors else None,
-            "slow_motion_last": self.factors[-1] if self.factors else None,
+            "substeps_mean": round(self.substeps_sum / n, 2) if n else None,
+            "slow_motion_mean": round(self.factor_sum / n, 3) if n else self.factor_last,
+            "slow_motion_last": self.factor_last,
             "ms_mean": mean_ms,  # per frame, after the first
         }
 
@@ -353,7 +356,7 @@ class Kiosk:
         s = self.summary
         s.frames += 1
         s.sim_time = float(state.time)
-        s.factors.append(self.pacer.factor)
+        s.factor_last = self.pacer.factor
         if s.first_frame_s is None:
             s.first_frame_s = t_end - self._start
             s.first_frame_age_s = process_age()
@@ -361,7 +364,10 @@ class Kiosk:
         s.steady_wall_s = t_end - self._first_end
         st = self.fluid.stats()
         err = float(st.get("density_error_max", 0.0))
-        s.substeps.append(int(st.get("substeps", 0)))
+        if s.frames > 1:
+            s.steady_frames += 1
+            s.factor_sum += self.pacer.factor
+            s.substeps_sum += int(st.get("substeps", 0))
         # The seeded lattice needs a moment to settle; the scene's figure is for water in motion.
         if float(state.time) >= SETTLE_S and err > s.density_error_peak:
             s.density_error_peak = err
