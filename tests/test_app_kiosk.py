@@ -3,14 +3,12 @@ rendering, shows a notice, and resumes), and a simulation failure (logged, scene
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 
 from app import scene as scenes
+from app import wiring
 from app.feed import Feed
 from app.loop import Kiosk
 from app.pacing import Pacer
@@ -118,17 +116,32 @@ def test_camera_loss_keeps_the_scene_running_and_recovers(tmp_path):
     assert summary.records[-1].index >= 0
 
 
-def test_simulation_failure_resets_the_scene_and_the_loop_goes_on(tmp_path):
-    # A fixed time step just inside the limit of water at rest: as soon as the water moves, the
-    # limit drops below it and the simulation raises SimError half way through a frame.
-    path = tmp_path / "unstable.toml"
-    path.write_text(TINY + '\n[physics]\ndt = 0.0018\n')
-    out = tmp_path / "out.mp4"
-    r = subprocess.run([sys.executable, "-m", "app", "run", "--scene", str(path), "--source", str(RECORDING),
-                        "--out", str(out), "--size", "32x18", "--frames", "6", "--json", "--no-window"],
-                       cwd=ROOT, capture_output=True, text=True, timeout=240)
-    assert r.returncode == 0, r.stderr[-2000:]
-    s = json.loads(r.stdout)
-    assert s["frames"] == 6 and s["resets"] >= 1  # every frame made it out
-    assert r.stderr.count("simulation failed") == s["resets"] and "scene reset" in r.stderr
-    assert out.is_file()
+def test_simulation_failure_resets_the_scene_and_the_loop_goes_on(tmp_path, caplog):
+    import sim
+
+    path = tmp_path / "tiny.toml"
+    path.write_text(TINY)
+    sc = scenes.load(str(path))
+    fluid = sim.build(sc.physics())
+    feed = Feed(lambda: wiring.open_source(str(RECORDING)), threaded=False)
+    hit = {}
+
+    def blow_up(frame: int) -> None:
+        # At frame 5 every particle is flung at 10 km/s: no stable time step exists, and sim
+        # must raise SimError on the next advance.
+        if frame == 5:
+            st = fluid.state()
+            rng = np.random.default_rng(1)
+            x = st.positions + rng.normal(size=st.positions.shape) * 1e-5  # set_particles wants them apart
+            fluid.set_particles(x, rng.normal(size=st.positions.shape) * 1e4)
+            hit["t"] = st.time
+
+    kiosk = Kiosk(fluid=fluid, feed=feed, make_interaction=lambda: Interaction(sc.control_mapping()),
+                  pacer=Pacer(fps=feed.fps, fixed=1.0), renderer=Picture(), on_frame=blow_up)
+    with caplog.at_level("ERROR", logger="waterdrop.loop"):
+        summary = kiosk.run(frames=20)
+    assert summary.frames == 20 and summary.resets == 1  # every frame made it out
+    assert any("simulation failed" in r.message and "scene reset" in r.message for r in caplog.records)
+    st = fluid.state()
+    assert np.isfinite(st.positions).all() and np.abs(st.velocities).max() < 5.0  # a calm, fresh scene
+    assert st.time < 20 / 30  # the clock restarted with the scene
