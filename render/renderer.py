@@ -82,6 +82,8 @@ class Renderer:
         self.dens = ti.ndarray(ti.f32, shape=cells)
         self.grad = ti.Vector.ndarray(3, ti.f32, shape=cells)
         self.occ = ti.ndarray(ti.i32, shape=nb * nb * nb)  # i32: 8-bit storage is optional on Vulkan
+        nc = -(-g // volume.CELL)
+        self.cells = ti.ndarray(ti.i32, shape=nc * nc * nc)
         self.weights = ti.ndarray(ti.f32, shape=2 * volume.MAX_RADIUS + 1)
         self._weights_key = None
         self.use_tiles = tiles
@@ -157,7 +159,9 @@ class Renderer:
         volume.blur(self.tmp_a, self.tmp_b, self.weights, plan.radius, dims, 1, 1.0)
         volume.blur(self.tmp_b, self.dens, self.weights, plan.radius, dims, 0, plan.scale)
         volume.gradient(self.dens, self.grad, dims)
-        volume.classify_blocks(self.dens, self.occ, dims, plan.blocks, rc.iso)
+        volume.classify_blocks(self.dens, self.occ, dims, plan.blocks, rc.iso, volume.BLOCK)
+        if self.use_tiles:
+            volume.classify_blocks(self.dens, self.cells, dims, plan.cells, rc.iso, volume.CELL)
         return plan
 
     def probe(self, x: int, y: int) -> tuple[bool, np.ndarray, np.ndarray]:
@@ -214,7 +218,7 @@ class Renderer:
         c = self.camera
         if self.use_tiles:
             tracer.clear_tiles(self.tmin, self.tmax, self.n_tiles, 0)
-            near = tracer.tile_ranges(self.occ, self.tmin, self.tmax, plan.blocks, plan.origin, plan.voxel,
+            near = tracer.tile_ranges(self.cells, self.tmin, self.tmax, plan.cells, plan.origin, plan.voxel,
                                       self.width, self.height, *self._cam_args[:4], c.tan_half)
             if not near:
                 return

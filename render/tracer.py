@@ -12,7 +12,7 @@ for absorption and for depth ordering against the container.
 import taichi as ti
 
 from render.optics import ENTER_RATIO, LEAVE_RATIO, fresnel_exact, reflect, refract, schlick
-from render.volume import B1, BLOCK, EMPTY, F1, FULL, MIXED, V1, vidx
+from render.volume import B1, BLOCK, CELL, EMPTY, F1, FULL, MIXED, V1, vidx
 
 INF = 1e30
 GLASS_RATIO = 1.0 / 1.5  # air into glass
@@ -397,28 +397,27 @@ def clear_tiles(tmin: F1, tmax: F1, n: ti.i32,
 
 
 @ti.kernel
-def tile_ranges(occ: B1, tmin: F1, tmax: F1,
-                blocks: ti.math.ivec3,
+def tile_ranges(cells: B1, tmin: F1, tmax: F1, ncells: ti.math.ivec3,
                 origin: ti.math.vec3, voxel: ti.f32, w: ti.i32, h: ti.i32, eye: ti.math.vec3,
                 fwd: ti.math.vec3, right: ti.math.vec3, up: ti.math.vec3, tan_half: ti.f32) -> ti.i32:
     """Per screen tile, the range of ray distances (m) where the front surface can be.
 
-    The surface lies only in MIXED blocks (an EMPTY and a FULL block cannot touch: they would share
-    voxels), so each MIXED block's bounding sphere is projected onto the tiles it may cover.
-    Returns 1 when some block is too close to the camera to project (caller marks every tile)."""
+    The surface lies only in MIXED cells (an EMPTY and a FULL cell cannot touch: they would share
+    voxels), so each MIXED cell's bounding sphere is projected onto the tiles it may cover.
+    Returns 1 when some cell is too close to the camera to project (caller marks every tile)."""
     tw = (w + TILE - 1) // TILE
     th = (h + TILE - 1) // TILE
     focal = 0.5 * h / tan_half
-    rad = 0.5 * ti.sqrt(3.0) * BLOCK * voxel * 1.001
+    rad = 0.5 * ti.sqrt(3.0) * CELL * voxel * 1.001
     near = 0
-    for bi, bj, bk in ti.ndrange(blocks[0], blocks[1], blocks[2]):
-        if occ[(bi * blocks[1] + bj) * blocks[2] + bk] == MIXED:
-            c = origin + (ti.Vector([bi, bj, bk], ti.f32) + 0.5) * (BLOCK * voxel)
+    for bi, bj, bk in ti.ndrange(ncells[0], ncells[1], ncells[2]):
+        if cells[(bi * ncells[1] + bj) * ncells[2] + bk] == MIXED:
+            c = origin + (ti.Vector([bi, bj, bk], ti.f32) + 0.5) * (CELL * voxel)
             v = c - eye
             dist = v.norm()
             z = v.dot(fwd)
             if z <= 2.0 * rad:
-                near = 1
+                near += 1
             else:
                 px = (v.dot(right) / (z * tan_half * w / h) + 1.0) * 0.5 * w
                 py = (1.0 - v.dot(up) / (z * tan_half)) * 0.5 * h

@@ -4,7 +4,8 @@ Each particle adds the same precomputed stamp around its position: its weight go
 voxels around it (fixed-point integers, so the sum is the same whatever order threads add in),
 then a separable Gaussian spreads it. The grid covers only the fluid's bounds plus the stamp's
 reach. A coarse grid of BLOCK^3-voxel blocks marks each block empty, mixed or full (its voxels all
-below / both sides of / all above the iso level) for the ray caster to skip.
+below / both sides of / all above the iso level) for the ray caster to skip; a finer grid of
+CELL^3-voxel cells, classified the same way, bounds where the surface can be on the screen.
 
 All grids are flat arrays, x slowest: index = (i * ny + j) * nz + k.
 """
@@ -16,7 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 import taichi as ti
 
-BLOCK = 4
+BLOCK = 4  # voxels per side of the blocks the ray march skips
+CELL = 2  # voxels per side of the finer cells projected onto the screen tiles
 EMPTY, MIXED, FULL = 0, 1, 2
 FIXED_ONE = 32  # fixed-point unit of one particle's weight per axis (32^3 per particle in all)
 MAX_RADIUS = 64  # largest blur radius, in voxels
@@ -36,6 +38,7 @@ class GridPlan:
     voxel: float  # m
     dims: tuple[int, int, int]
     blocks: tuple[int, int, int]
+    cells: tuple[int, int, int]
     radius: int  # blur radius, voxels
     weights: np.ndarray  # (2 * radius + 1,) float32, sums to 1
     scale: float  # turns blurred fixed-point counts into density (interior ~ 1)
@@ -62,7 +65,8 @@ def plan_grid(lo: np.ndarray, hi: np.ndarray, spacing: float, voxel_frac: float,
     w /= w.sum()
     per_voxel = FIXED_ONE ** 3 * (voxel / spacing) ** 3  # fixed-point weight of fluid at rest per voxel
     blocks = tuple(-(-d // BLOCK) for d in dims)
-    return GridPlan(origin, float(voxel), dims, blocks, radius, w.astype(np.float32), 1.0 / per_voxel)
+    cells = tuple(-(-d // CELL) for d in dims)
+    return GridPlan(origin, float(voxel), dims, blocks, cells, radius, w.astype(np.float32), 1.0 / per_voxel)
 
 
 @ti.func
@@ -153,20 +157,19 @@ def gradient(dens: F1, grad: V1,
 
 
 @ti.kernel
-def classify_blocks(dens: F1, occ: B1,
-                    dims: ti.math.ivec3, blocks: ti.math.ivec3,
-                    iso: ti.f32):
-    """A block spans voxels BLOCK*b .. BLOCK*b + BLOCK (inclusive), which bounds the trilinear
+def classify_blocks(dens: F1, occ: B1, dims: ti.math.ivec3, blocks: ti.math.ivec3, iso: ti.f32,
+                    size: ti.template()):
+    """A block spans voxels size*b .. size*b + size (inclusive), which bounds the trilinear
     field anywhere inside it, so skipping an EMPTY or FULL block never misses a surface."""
     for bi, bj, bk in ti.ndrange(blocks[0], blocks[1], blocks[2]):
         lo = 1e30
         hi = -1e30
-        k0 = bk * BLOCK
-        k1 = ti.min(k0 + BLOCK, dims[2] - 1)
-        for a in range(BLOCK + 1):
-            i = ti.min(bi * BLOCK + a, dims[0] - 1)
-            for b in range(BLOCK + 1):
-                j = ti.min(bj * BLOCK + b, dims[1] - 1)
+        k0 = bk * size
+        k1 = ti.min(k0 + size, dims[2] - 1)
+        for a in range(size + 1):
+            i = ti.min(bi * size + a, dims[0] - 1)
+            for b in range(size + 1):
+                j = ti.min(bj * size + b, dims[1] - 1)
                 row = (i * dims[1] + j) * dims[2]
                 for k in range(k0, k1 + 1):
                     v = dens[row + k]
