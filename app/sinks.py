@@ -116,6 +116,7 @@ class WindowSink:
         except Exception as e:  # noqa: BLE001 - X errors come as RuntimeError and friends
             raise UserError(f"cannot open a window on {os.environ.get('DISPLAY')}: {e}") from None
         self.frames = 0
+        self._cursor = hide_cursor() if fullscreen else None
 
     def write(self, img: np.ndarray) -> list[str]:
         ti = self._ti
@@ -141,6 +142,45 @@ class WindowSink:
             self.gui.close()
         except Exception:  # noqa: BLE001
             pass
+        if self._cursor is not None:
+            self._cursor.close()
+            self._cursor = None
+
+
+class _HiddenCursor:
+    """Keeps the X pointer hidden (XFixes) for as long as this display connection is open."""
+
+    def __init__(self, x11, dpy) -> None:
+        self._x11, self._dpy = x11, dpy
+
+    def close(self) -> None:
+        self._x11.XCloseDisplay(self._dpy)
+
+
+def hide_cursor() -> _HiddenCursor | None:
+    """Hide the mouse pointer over the whole screen (kiosk); None where X or XFixes is missing."""
+    import ctypes
+    import ctypes.util
+
+    try:
+        x11 = ctypes.CDLL(ctypes.util.find_library("X11") or "libX11.so.6")
+        xfixes = ctypes.CDLL(ctypes.util.find_library("Xfixes") or "libXfixes.so.3")
+    except OSError:
+        log.info("libXfixes not found: the pointer stays visible (install libxfixes3 or unclutter)")
+        return None
+    x11.XOpenDisplay.restype = ctypes.c_void_p
+    x11.XOpenDisplay.argtypes = [ctypes.c_char_p]
+    x11.XDefaultRootWindow.restype = ctypes.c_ulong
+    x11.XDefaultRootWindow.argtypes = [ctypes.c_void_p]
+    x11.XFlush.argtypes = [ctypes.c_void_p]
+    x11.XCloseDisplay.argtypes = [ctypes.c_void_p]
+    xfixes.XFixesHideCursor.argtypes = [ctypes.c_void_p, ctypes.c_ulong]
+    dpy = x11.XOpenDisplay(None)
+    if not dpy:
+        return None
+    xfixes.XFixesHideCursor(dpy, x11.XDefaultRootWindow(dpy))
+    x11.XFlush(dpy)
+    return _HiddenCursor(x11, dpy)
 
 
 def fit(img: np.ndarray, size: tuple[int, int]) -> np.ndarray:
