@@ -76,6 +76,30 @@ def synthetic_specs() -> list[ClipSpec]:
     ]
 
 
+def heldout_specs() -> list[ClipSpec]:
+    """Clips made after the thresholds were fixed, from other stills and backgrounds, to check
+    that the numbers carry over (not used for tuning; `--heldout` in the report)."""
+    w, z, s = synth.wave, synth.zoom, synth.swipe
+    a = "four__249c5023-6106-447a-84ac-17eb4713731b.jpg"
+    b = "four__06aa70cc-a12a-4b1e-85cf-e54d44c19a3a.jpg"
+    c = "tfjs__hands.jpg"  # backs of two hands
+    small = "four__116292ef-5947-4d6c-a479-630ebb8a1050.jpg"
+    school, no, yes = "intelsv__asl_school.mkv", "intelsv__asl_no.mkv", "intelsv__asl_yes.mkv"
+    dnd = "aifdg__dndv1.gif"
+    visit = synth.visit(wave_hz=1.8, wave_s=1.5, drag=1.5, push_at=4.8, push_s=0.4, push_k=1.6)
+    return [
+        ClipSpec("ho_wave_1.2hz", a, school, w(1.2, amp=0.7, rot=5), 3.5, [("wave", 0.3)], 70),
+        ClipSpec("ho_wave_2.8hz_pivot", b, no, w(2.8, amp=0.1, rot=25), 2.5, [("wave", 0.3)], 75),
+        ClipSpec("ho_wave_back_of_hand", c, yes, w(1.8, amp=0.9), 3.0, [("wave", 0.3)], 60),
+        ClipSpec("ho_push_0.7s", a, yes, z(1.0, 2.0, 0.7, 1.4), 2.5, [("push", 0.7)], 55),
+        ClipSpec("ho_push_small_blurry", small, school, z(1.0, 1.7, 0.6, 1.1), 2.0, [("push", 0.6)], 40),
+        ClipSpec("ho_visit", b, yes, visit, 5.8, [("wave", 0.3), ("push", 4.8)], 65),
+        ClipSpec("ho_neg_pull", b, dnd, z(2.0, 1.0, 0.5, 1.0), 2.0, [], 50),
+        ClipSpec("ho_neg_vertical_2hz", a, no, w(2.0, amp=0.8, vertical=True), 3.0, [], 65),
+        ClipSpec("ho_neg_drift", c, school, s(2.0, 0.8, 2.8), 3.0, [], 60),
+    ]
+
+
 @dataclass
 class ClipResult:
     name: str
@@ -160,8 +184,9 @@ def run_synthetic(spec: ClipSpec, media: Path) -> ClipResult:
     from gestures.sources import ArraySource
 
     src = ArraySource(make_synthetic(spec, media), 30.0, spec.name)
+    kind = "heldout" if spec.name.startswith("ho_") else "synthetic"
     with _tracker() as tr:
-        return run_frames(src, tr, spec.name, "synthetic", spec.truth)
+        return run_frames(src, tr, spec.name, kind, spec.truth)
 
 
 def run_file(path: Path, kind: str, truth) -> ClipResult:
@@ -189,12 +214,12 @@ def unlabelled_files(media: Path) -> list[Path]:
 
 
 def evaluate(media: Path, synthetic: bool = True, files: bool = True,
-             unlabelled: bool = False) -> list[ClipResult]:
+             unlabelled: bool = False, heldout: bool = False) -> list[ClipResult]:
     res = []
-    if synthetic:
-        for spec in synthetic_specs():
-            res.append(run_synthetic(spec, media))
-            log.info("%s: %s", spec.name, res[-1].events)
+    specs = (synthetic_specs() if synthetic else []) + (heldout_specs() if heldout else [])
+    for spec in specs:
+        res.append(run_synthetic(spec, media))
+        log.info("%s: %s", spec.name, res[-1].events)
     if files:
         for p, kind, truth in labelled_files(media):
             res.append(run_file(p, kind, truth))
@@ -230,7 +255,7 @@ def write_clip(name: str, out: str | Path, media: Path | None = None) -> Path:
     media = media or media_dir()
     if media is None:
         raise OSError("shared media not found: set WATERDROP_MEDIA")
-    specs = {s.name: s for s in synthetic_specs()}
+    specs = {s.name: s for s in synthetic_specs() + heldout_specs()}
     if name not in specs:
         raise ValueError(f"unknown clip {name!r}; known: {', '.join(specs)}")
     frames = make_synthetic(specs[name], media)
