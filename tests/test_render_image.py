@@ -168,3 +168,12 @@ def test_golden_images(name):
     diff = np.abs(img.astype(int) - want)
     assert diff.mean() < 1.0, diff.mean()
     assert (diff.max(-1) > 24).mean() < 0.005  # at most a few pixels along edges may flip
+
+
+def test_camera_close_to_the_water_still_sees_it():
+    # cells too close to the camera to project: every tile keeps the full depth range
+    rc = S.config(96, 54, position=(0.0, 0.1, 0.05), target=(0.0, 0.1, 0.0), fov=60.0, container=False)
+    p = S.ball(radius=0.045, spacing=SPACING)
+    img = Renderer(rc, SPACING).frame(p)
+    assert np.array_equal(img, Renderer(rc, SPACING, tiles=False).frame(p))
+    assert not np.array_equal(img, Renderer(rc, SPACING).frame(EMPTY))
