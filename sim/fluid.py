@@ -188,7 +188,6 @@ class Fluid:
             s.smooth_velocity(n)
         t5 = time.perf_counter()
         s.integrate(n, dt)
-        s.reduce(n)
         t6 = time.perf_counter()
         t["surface_tension"] += t3 - t2
         t["forces"] += t4 - t3
@@ -196,8 +195,8 @@ class Fluid:
         t["integrate"] += t6 - t5
 
     def _check(self, dt: float) -> None:
-        f = self.solver.red_f.to_numpy()
-        bad, out = (int(a) for a in self.solver.red_i.to_numpy())
+        f = self.solver.red.to_numpy()
+        bad, out = int(f[3]), int(f[4])
         if bad:
             raise SimError(f"step {self.steps}: {bad} particles have a non-finite position, velocity or "
                            f"acceleration (dt {dt:.3g} s)")

@@ -1,6 +1,8 @@
 """Uniform-grid neighbour search (paper 3.3, after the CUDA "particles" sample).
 
-Cells have half the support radius h as edge. Each step: a cell id per particle, atomic counts,
+Cells have half the support radius h as edge and cover only the box around the particles (found
+each step), so the cells to clear and scan grow with the fluid, not with the world. Each step: a
+cell id per particle, atomic counts,
 a prefix sum, a scatter that gives each particle its slot, and the particle arrays are reordered
 by cell. Cell ids run x fastest, so the cells of one row that meet [x - h, x + h] hold one
 contiguous run of sorted particles; rows whose y-z distance from the particle is h or more are
@@ -18,6 +20,8 @@ import math
 
 import taichi as ti
 
+BLOCK = 256
+
 
 @ti.data_oriented
 class NeighbourGrid:
@@ -25,56 +29,83 @@ class NeighbourGrid:
                  deterministic: bool, parallel_device: bool = False):
         self.h = float(h)
         self.cell_size = 0.5 * self.h
-        self.origin = ti.math.vec3(*world_min)
-        self.res = tuple(max(1, math.ceil((b - a) / self.cell_size))
-                         for a, b in zip(world_min, world_max, strict=True))
-        self.num_cells = self.res[0] * self.res[1] * self.res[2]
+        world_res = [max(1, math.ceil((b - a) / self.cell_size)) + 2 for a, b in zip(world_min, world_max,
+                                                                                strict=True)]
+        self.max_cells = world_res[0] * world_res[1] * world_res[2]
         self.max_nb = int(max_neighbours)
         self.deterministic = bool(deterministic)
         self.parallel_device = bool(parallel_device)
+        self.blocks = (capacity + BLOCK - 1) // BLOCK
         self.owner = ti.field(ti.i32, shape=capacity)  # slot -> particle (GPU deterministic mode)
         self.cell = ti.field(ti.i32, shape=capacity)
         self.slot = ti.field(ti.i32, shape=capacity)
-        self.count = ti.field(ti.i32, shape=self.num_cells)
-        self.start = ti.field(ti.i32, shape=self.num_cells + 1)
-        self.fill = ti.field(ti.i32, shape=self.num_cells)
+        self.count = ti.field(ti.i32, shape=self.max_cells)
+        self.start = ti.field(ti.i32, shape=self.max_cells + 1)
+        self.fill = ti.field(ti.i32, shape=self.max_cells)
         self.nbr = ti.field(ti.i32, shape=(capacity, self.max_nb))
         self.nnbr = ti.field(ti.i32, shape=capacity)
         self.overflow = ti.field(ti.i32, shape=())
+        self.origin = ti.Vector.field(3, ti.f32, shape=())
+        self.dims = ti.Vector.field(3, ti.i32, shape=())
+        self.num_cells = ti.field(ti.i32, shape=())
+        self.block_lo = ti.Vector.field(3, ti.f32, shape=self.blocks)
+        self.block_hi = ti.Vector.field(3, ti.f32, shape=self.blocks)
 
     @ti.func
     def cell_coord(self, p):
-        c = ti.cast(ti.floor((p - self.origin) / self.cell_size), ti.i32)
-        return ti.math.clamp(c, 0, ti.math.ivec3(self.res[0] - 1, self.res[1] - 1, self.res[2] - 1))
+        c = ti.cast(ti.floor((p - self.origin[None]) / self.cell_size), ti.i32)
+        return ti.math.clamp(c, 0, self.dims[None] - 1)
 
     @ti.func
     def cell_index(self, c):
-        return (c[2] * self.res[1] + c[1]) * self.res[0] + c[0]
+        d = self.dims[None]
+        return (c[2] * d[1] + c[1]) * d[0] + c[0]
 
-    @ti.kernel
-    def _count(self, x: ti.template(), n: ti.i32):
-        for c in range(self.num_cells):
+    @ti.func
+    def _count_and_scan(self, x, n):
+        # the particles' bounding box, in blocks, then one serial pass over the blocks
+        for b in range(self.blocks):
+            lo = ti.math.vec3(1e30)
+            hi = ti.math.vec3(-1e30)
+            for i in range(b * BLOCK, ti.min(n, (b + 1) * BLOCK)):
+                lo = ti.min(lo, x[i])
+                hi = ti.max(hi, x[i])
+            self.block_lo[b] = lo
+            self.block_hi[b] = hi
+        ti.loop_config(serialize=True)
+        for _ in range(1):
+            lo = ti.math.vec3(1e30)
+            hi = ti.math.vec3(-1e30)
+            for b in range((n + BLOCK - 1) // BLOCK):
+                lo = ti.min(lo, self.block_lo[b])
+                hi = ti.max(hi, self.block_hi[b])
+            if n == 0:
+                lo = ti.math.vec3(0.0)
+                hi = ti.math.vec3(0.0)
+            dims = ti.cast(ti.floor((hi - lo) / self.cell_size), ti.i32) + 1
+            self.origin[None] = lo
+            self.dims[None] = dims
+            self.num_cells[None] = dims[0] * dims[1] * dims[2]
+        for c in range(self.num_cells[None]):
             self.count[c] = 0
         for i in range(n):
             ci = self.cell_index(self.cell_coord(x[i]))
             self.cell[i] = ci
             ti.atomic_add(self.count[ci], 1)
-
-    @ti.kernel
-    def _scan(self):
         # A serial scan: a few thousand cells cost microseconds, and Taichi's parallel
         # prefix sum does not run on the CPU backend.
         ti.loop_config(serialize=True)
         for _ in range(1):
             total = 0
-            for c in range(self.num_cells):
+            for c in range(self.num_cells[None]):
                 self.start[c] = total
                 self.fill[c] = 0
                 total += self.count[c]
-            self.start[self.num_cells] = total
+            self.start[self.num_cells[None]] = total
 
     @ti.kernel
-    def _scatter_serial(self, n: ti.i32):
+    def _sort_serial(self, x: ti.template(), n: ti.i32):
+        self._count_and_scan(x, n)
         ti.loop_config(serialize=True)
         for i in range(n):
             c = self.cell[i]
@@ -82,20 +113,19 @@ class NeighbourGrid:
             self.fill[c] += 1
 
     @ti.kernel
-    def _scatter_atomic(self, n: ti.i32):
+    def _sort_atomic(self, x: ti.template(), n: ti.i32):
+        self._count_and_scan(x, n)
         for i in range(n):
             c = self.cell[i]
             self.slot[i] = self.start[c] + ti.atomic_add(self.fill[c], 1)
 
     def sort(self, x, n: int) -> None:
         """Give each particle its slot in cell order (self.slot); the owner of the particle
-        arrays applies it."""
-        self._count(x, n)
-        self._scan()
+        arrays applies it, then calls `collect` per particle."""
         if self.deterministic and not self.parallel_device:
-            self._scatter_serial(n)
+            self._sort_serial(x, n)
         else:
-            self._scatter_atomic(n)
+            self._sort_atomic(x, n)
             if self.deterministic:
                 self._sort_cells(n)
 
@@ -103,7 +133,7 @@ class NeighbourGrid:
     def _sort_cells(self, n: ti.i32):
         for i in range(n):
             self.owner[self.slot[i]] = i
-        for c in range(self.num_cells):
+        for c in range(self.num_cells[None]):
             lo = self.start[c]
             hi = self.start[c + 1]
             for a in range(lo + 1, hi):  # insertion sort: a cell holds a handful of particles
@@ -122,32 +152,33 @@ class NeighbourGrid:
         a = c * self.cell_size
         return ti.max(0.0, ti.max(a - u, u - (a + self.cell_size)))
 
-    @ti.kernel
-    def find_neighbours(self, x: ti.template(), n: ti.i32):
-        """Neighbour lists (j != i, r < h) of the sorted particles."""
-        self.overflow[None] = 0
+
+    @ti.func
+    def collect(self, i: ti.i32, x):
+        """Neighbour list (j != i, r < h) of sorted particle i; call from a parallel loop."""
         h2 = self.h * self.h
-        for i in range(n):
-            xi = x[i]
-            lo = self.cell_coord(xi - self.h)
-            hi = self.cell_coord(xi + self.h)
-            k = 0
-            lost = 0
-            for cz in range(lo[2], hi[2] + 1):
-                gz = self.gap(xi[2] - self.origin[2], cz)
-                for cy in range(lo[1], hi[1] + 1):
-                    gy = self.gap(xi[1] - self.origin[1], cy)
-                    if gy * gy + gz * gz < h2:
-                        row = (cz * self.res[1] + cy) * self.res[0]
-                        for j in range(self.start[row + lo[0]], self.start[row + hi[0] + 1]):
-                            if j != i:
-                                d = xi - x[j]
-                                if d.dot(d) < h2:
-                                    if k < self.max_nb:
-                                        self.nbr[i, k] = j
-                                        k += 1
-                                    else:
-                                        lost += 1
-            self.nnbr[i] = k
-            if lost > 0:
-                ti.atomic_add(self.overflow[None], lost)
+        xi = x[i]
+        lo = self.cell_coord(xi - self.h)
+        hi = self.cell_coord(xi + self.h)
+        k = 0
+        lost = 0
+        org = self.origin[None]
+        dims = self.dims[None]
+        for cz in range(lo[2], hi[2] + 1):
+            gz = self.gap(xi[2] - org[2], cz)
+            for cy in range(lo[1], hi[1] + 1):
+                gy = self.gap(xi[1] - org[1], cy)
+                if gy * gy + gz * gz < h2:
+                    row = (cz * dims[1] + cy) * dims[0]
+                    for j in range(self.start[row + lo[0]], self.start[row + hi[0] + 1]):
+                        if j != i:
+                            d = xi - x[j]
+                            if d.dot(d) < h2:
+                                if k < self.max_nb:
+                                    self.nbr[i, k] = j
+                                    k += 1
+                                else:
+                                    lost += 1
+        self.nnbr[i] = k
+        if lost > 0:
+            ti.atomic_add(self.overflow[None], lost)

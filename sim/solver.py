@@ -103,8 +103,7 @@ class Solver:
         self.radial = ti.Vector.field(3, ti.f32, shape=())
         self.radial_ks = ti.field(ti.f32, shape=2)  # strength, radius
         # reductions: max |v|^2, max |a|^2, max rho, sum of compression, non-finite count, outside count
-        self.red_f = ti.field(ti.f32, shape=4)
-        self.red_i = ti.field(ti.i32, shape=2)
+        self.red = ti.Vector.field(5, ti.f32, shape=())
         blocks = (cap + REDUCE_BLOCK - 1) // REDUCE_BLOCK
         self.red_block = ti.Vector.field(3, ti.f32, shape=blocks)
         self.red_block_i = ti.Vector.field(2, ti.i32, shape=blocks)
@@ -114,21 +113,8 @@ class Solver:
     # --- particle order ------------------------------------------------------------------------
 
     def sort(self, n: int) -> None:
+        """Reorder the particles by cell (the neighbour lists and densities follow in `density`)."""
         self.grid.sort(self.x, n)
-        self.reorder(n)
-        self.grid.find_neighbours(self.x, n)
-
-    @ti.kernel
-    def reorder(self, n: ti.i32):
-        for i in range(n):
-            k = self.grid.slot[i]
-            self.tmp3[k] = self.x[i]
-            self.tmp3b[k] = self.v[i]
-            self.tmpi[k] = self.ids[i]
-        for i in range(n):
-            self.x[i] = self.tmp3[i]
-            self.v[i] = self.tmp3b[i]
-            self.ids[i] = self.tmpi[i]
 
     # --- container geometry ---------------------------------------------------------------------
 
@@ -172,7 +158,19 @@ class Solver:
 
     @ti.kernel
     def density(self, n: ti.i32):
+        """Apply the grid's order, find neighbours, then density and pressure (EOS)."""
         for i in range(n):
+            k = self.grid.slot[i]
+            self.tmp3[k] = self.x[i]
+            self.tmp3b[k] = self.v[i]
+            self.tmpi[k] = self.ids[i]
+        for i in range(n):
+            self.x[i] = self.tmp3[i]
+            self.v[i] = self.tmp3b[i]
+            self.ids[i] = self.tmpi[i]
+        self.grid.overflow[None] = 0
+        for i in range(n):
+            self.grid.collect(i, self.x)
             xi = self.x[i]
             r = self.self_density
             for k in range(self.grid.nnbr[i]):
@@ -283,7 +281,8 @@ class Solver:
 
     @ti.kernel
     def integrate(self, n: ti.i32, dt: ti.f32):
-        """Positions, then collision with the container (at its end-of-substep pose) and the world."""
+        """Positions, then collision with the container (at its end-of-substep pose) and the world;
+        then the reductions read back by the host."""
         for i in range(n):
             v = self.v[i]
             x = self.x[i] + dt * v
@@ -304,22 +303,9 @@ class Solver:
                     v[axis] = ti.min(v[axis], 0.0)
             self.x[i] = x
             self.v[i] = v
-
-    @ti.func
-    def collide(self, v, vw, nrm):
-        rel = v - vw
-        vn = rel.dot(nrm)
-        if vn < 0.0:
-            rel -= vn * nrm
-            vn = 0.0
-        tang = rel - vn * nrm
-        return vw + vn * nrm + (1.0 - self.friction) * tang
-
-    @ti.kernel
-    def reduce(self, n: ti.i32):
-        """Max speed, max acceleration, max density, and counts of non-finite and escaped
-        particles. Blocks of particles reduce in parallel, then one serial pass over the blocks:
-        contended float atomics cost as much as a density pass."""
+        # Reductions for the time step and the failure checks: max speed, max acceleration,
+        # max density, counts of non-finite and escaped particles. Blocks reduce in parallel,
+        # then one serial pass over the blocks (contended float atomics cost a density pass).
         nb = (n + REDUCE_BLOCK - 1) // REDUCE_BLOCK
         for b in range(nb):
             v2max = 0.0
@@ -358,27 +344,38 @@ class Solver:
             for b in range(nb):
                 m = ti.max(m, self.red_block[b])
                 c += self.red_block_i[b]
-            self.red_f[0] = m[0]
-            self.red_f[1] = m[1]
-            self.red_f[2] = m[2]
-            self.red_i[0] = c[0]
-            self.red_i[1] = c[1]
+            self.red[None] = ti.Vector([m[0], m[1], m[2], ti.cast(c[0], ti.f32), ti.cast(c[1], ti.f32)])
+
+    @ti.func
+    def collide(self, v, vw, nrm):
+        rel = v - vw
+        vn = rel.dot(nrm)
+        if vn < 0.0:
+            rel -= vn * nrm
+            vn = 0.0
+        tang = rel - vn * nrm
+        return vw + vn * nrm + (1.0 - self.friction) * tang
 
     # --- host side ------------------------------------------------------------------------------
 
     def set_container(self, pos0, yaw0: float, pos1, yaw1: float, dt: float) -> None:
-        self.c_pos[0] = pos0
-        self.c_pos[1] = pos1
+        self._set_container(*pos0, yaw0, *pos1, yaw1, dt)
+
+    @ti.kernel
+    def _set_container(self, x0: ti.f32, y0: ti.f32, z0: ti.f32, yaw0: ti.f32, x1: ti.f32, y1: ti.f32,
+                       z1: ti.f32, yaw1: ti.f32, dt: ti.f32):
+        # one launch instead of a dozen field writes from Python, every substep
+        self.c_pos[0] = vec3(x0, y0, z0)
+        self.c_pos[1] = vec3(x1, y1, z1)
         self.c_yaw[0] = yaw0
         self.c_yaw[1] = yaw1
-        self.c_rot[0] = [math.cos(yaw0), math.sin(yaw0)]
-        self.c_rot[1] = [math.cos(yaw1), math.sin(yaw1)]
-        if dt > 0:
-            self.c_vel[None] = [(b - a) / dt for a, b in zip(pos0, pos1, strict=True)]
+        self.c_rot[0] = ti.math.vec2(ti.cos(yaw0), ti.sin(yaw0))
+        self.c_rot[1] = ti.math.vec2(ti.cos(yaw1), ti.sin(yaw1))
+        self.c_vel[None] = vec3(0.0)
+        self.c_omega[None] = 0.0
+        if dt > 0.0:
+            self.c_vel[None] = (self.c_pos[1] - self.c_pos[0]) / dt
             self.c_omega[None] = (yaw1 - yaw0) / dt
-        else:
-            self.c_vel[None] = [0.0, 0.0, 0.0]
-            self.c_omega[None] = 0.0
 
     def set_force(self, force, center, strength: float, radius: float) -> None:
         self.force[None] = list(force)
