@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import io
 import logging
-import os
 import zipfile
 from pathlib import Path
 
@@ -19,7 +18,6 @@ import numpy as np
 from gestures.types import Frame, HandObservation
 
 log = logging.getLogger(__name__)
-os.environ.setdefault("GLOG_minloglevel", "2")  # MediaPipe's native INFO/WARNING lines are noise here
 
 
 class TrackerError(RuntimeError):
