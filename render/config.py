@@ -61,7 +61,7 @@ class RenderConfig:
     iso: float = 0.5  # iso level of the normalised density (1 = fluid interior)
     voxel: float = 1.0  # voxel edge, in particle spacings
     smoothing: float = 1.0  # Gaussian stamp sigma, in particle spacings
-    max_grid: int = 128  # cap on the density grid's size per axis (voxels grow beyond it)
+    max_grid: int = 96  # cap on the density grid's size per axis (voxels grow beyond it)
     step: float = 1.0  # ray-march step, in voxels
     bisection: int = 2  # bisection steps towards the iso-surface
     refraction: str = "two_surface"  # "two_surface" (paper: back surface marched) | "single"

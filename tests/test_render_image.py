@@ -177,3 +177,17 @@ def test_camera_close_to_the_water_still_sees_it():
     img = Renderer(rc, SPACING).frame(p)
     assert np.array_equal(img, Renderer(rc, SPACING, tiles=False).frame(p))
     assert not np.array_equal(img, Renderer(rc, SPACING).frame(EMPTY))
+
+
+def test_grid_is_capped_when_the_fluid_spreads(plain):
+    from render import volume
+
+    lo, hi = np.array([-0.5, 0.0, -0.5]), np.array([0.5, 0.3, 0.5])
+    plan = volume.plan_grid(lo, hi, SPACING, 1.0, 1.0, 48)
+    assert max(plan.dims) <= 48 and plan.voxel > SPACING
+    assert plan.weights.sum() == pytest.approx(1.0, abs=1e-6)
+    # a far-flung drop still renders with the near one, on the coarser grid
+    p = np.concatenate([S.ball((0.0, 0.1, 0.0), 0.03, SPACING), S.ball((0.9, 0.1, -0.9), 0.01, SPACING)])
+    img = plain.frame(p)
+    assert max(plain._plan.dims) <= plain.rc.max_grid
+    assert not np.array_equal(img, plain.frame(EMPTY))
