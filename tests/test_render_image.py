@@ -191,3 +191,15 @@ def test_grid_is_capped_when_the_fluid_spreads(plain):
     img = plain.frame(p)
     assert max(plain._plan.dims) <= plain.rc.max_grid
     assert not np.array_equal(img, plain.frame(EMPTY))
+
+
+def test_absorption_tints_and_single_refraction_renders():
+    p = S.ball(radius=0.04, spacing=SPACING)
+    clear = Renderer(S.config(96, 54, refraction="single", container=False), SPACING).frame(p)
+    tinted = Renderer(S.config(96, 54, refraction="single", container=False, absorption=(40.0, 8.0, 2.0)),
+                      SPACING).frame(p)
+    water = np.abs(clear.astype(int) - tinted).sum(-1) > 0
+    assert water.sum() > 100
+    # red is absorbed most: the tinted ball loses more red than blue
+    loss = (clear.astype(int) - tinted)[water].mean(0)
+    assert loss[0] > loss[2] > 0
