@@ -15,6 +15,7 @@ from sim.errors import ConfigError
 PRESSURE_FORMS = ("accurate", "general")
 EOS_KINDS = ("linear", "tait")
 CONTAINER_KINDS = ("glass", "box", "none")
+CURVATURE_KINDS = ("paper", "normal_divergence")
 
 
 @dataclass
@@ -49,6 +50,7 @@ class PhysicsConfig:
     artificial_viscosity: float = 0.0  # Monaghan's alpha (about 0.02-0.25); 0 compiles it out
     surface_tension: float = 0.0  # sigma (N/m); 0 compiles it out
     surface_threshold: float = 0.1  # |grad rho| above this * rho0 / h marks a surface particle
+    curvature: str = "paper"  # "paper": -lap rho / |grad rho|; "normal_divergence": -div n
     xsph: float = 0.0  # XSPH epsilon in [0, 1]; 0 compiles it out
     gravity: tuple[float, float, float] = (0.0, -9.81, 0.0)
     dt: float | None = None  # None = "auto"
@@ -145,7 +147,7 @@ def _read_physics(cfg: PhysicsConfig, s: dict) -> None:
     _unknown(s, p, {"pressure", "eos", "stiffness", "tait_gamma", "rest_density", "viscosity",
                     "surface_tension", "surface_threshold", "xsph", "gravity", "dt", "cfl",
                     "max_substeps", "clamp_negative_pressure", "external_force", "deterministic",
-                    "max_neighbours", "accepted_density_error", "artificial_viscosity"})
+                    "max_neighbours", "accepted_density_error", "artificial_viscosity", "curvature"})
     cfg.pressure = _choice(s, p, "pressure", cfg.pressure, PRESSURE_FORMS)
     cfg.eos = _choice(s, p, "eos", cfg.eos, EOS_KINDS)
     cfg.stiffness = _num(s, p, "stiffness", cfg.stiffness, 0.0, lo_open=True)
@@ -154,6 +156,7 @@ def _read_physics(cfg: PhysicsConfig, s: dict) -> None:
     cfg.viscosity = _num(s, p, "viscosity", cfg.viscosity, 0.0)
     cfg.artificial_viscosity = _num(s, p, "artificial_viscosity", cfg.artificial_viscosity, 0.0, 1.0)
     cfg.surface_tension = _num(s, p, "surface_tension", cfg.surface_tension, 0.0)
+    cfg.curvature = _choice(s, p, "curvature", cfg.curvature, CURVATURE_KINDS)
     cfg.surface_threshold = _num(s, p, "surface_threshold", cfg.surface_threshold, 0.0)
     cfg.xsph = _num(s, p, "xsph", cfg.xsph, 0.0, 1.0)
     cfg.gravity = _vec3(s, p, "gravity", cfg.gravity)

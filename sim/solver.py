@@ -66,6 +66,7 @@ class Solver:
         self.alpha_c_hs = cfg.artificial_viscosity * cfg.sound_speed * 0.5 * h
         self.hs2 = 0.25 * h * h
         self.use_st = cfg.surface_tension > 0.0
+        self.normal_curvature = cfg.curvature == "normal_divergence"
         self.use_xsph = cfg.xsph > 0.0
         self.use_force = cfg.external_force
         self.accurate = cfg.pressure == "accurate"
@@ -91,6 +92,8 @@ class Solver:
             self.grad_rho = ti.Vector.field(3, ti.f32, shape=cap)
             self.kappa = ti.field(ti.f32, shape=cap)
             self.kappa_bar = ti.field(ti.f32, shape=cap)
+            if self.normal_curvature:
+                self.normal = ti.Vector.field(3, ti.f32, shape=cap)
         if self.use_xsph:
             self.v_new = ti.Vector.field(3, ti.f32, shape=cap)
         # container pose at the start and the end of the substep, and the control inputs
@@ -200,7 +203,27 @@ class Solver:
                 g += self.mass * poly6_grad(d, r2, self.h2, self.c_poly6_grad)
                 lap += self.mass * poly6_lap(r2, self.h2, self.c_poly6_lap)
             self.grad_rho[i] = g
-            self.kappa[i] = surface_tension.curvature(lap, g, self.st_threshold)
+            if ti.static(self.normal_curvature):
+                self.normal[i] = surface_tension.unit_normal(g, self.st_threshold)
+            else:
+                self.kappa[i] = surface_tension.curvature(lap, g, self.st_threshold)
+        if ti.static(self.normal_curvature):
+            for i in range(n):
+                xi = self.x[i]
+                ni = self.normal[i]
+                num = 0.0
+                den = 0.0
+                if ni.dot(ni) > 0.0:
+                    for k in range(self.grid.nnbr[i]):
+                        j = self.grid.nbr[i, k]
+                        nj = self.normal[j]
+                        if nj.dot(nj) > 0.0:
+                            d = xi - self.x[j]
+                            gw = poly6_grad(d, d.dot(d), self.h2, self.c_poly6_grad)
+                            vj = self.mass / self.rho[j]
+                            num += vj * (nj - ni).dot(gw)
+                            den += vj * gw.norm() * d.norm()
+                self.kappa[i] = surface_tension.sheet_divergence_curvature(num, den)
         for i in range(n):
             xi = self.x[i]
             ki = self.kappa[i]

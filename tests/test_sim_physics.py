@@ -131,8 +131,9 @@ def test_same_inputs_give_bit_identical_results():
     assert np.array_equal(runs[0].velocities, runs[1].velocities)
 
 
-def test_surface_tension_pulls_a_cube_towards_a_sphere():
-    scene = free_drop(surface_tension=1.0, viscosity=3.0, clamp_negative_pressure=True)
+@pytest.mark.parametrize("curvature", ["paper", "normal_divergence"])
+def test_surface_tension_pulls_a_cube_towards_a_sphere(curvature):
+    scene = free_drop(surface_tension=1.0, viscosity=3.0, clamp_negative_pressure=True, curvature=curvature)
     scene["fluid"].update(velocity=[0, 0, 0], angular_velocity=[0, 0, 0], jitter=0.0)
 
     def corner_ratio(x):
