@@ -2,7 +2,8 @@
 
 The cube holds the volume of a 1 cm sphere. Its shape is followed with the ratio of the mean
 extent along the cube diagonals to that along the axes (sqrt 3 for the cube, 1 for a sphere);
-the error is that ratio minus 1, averaged over the last tenth of one l = 2 period. Particles
+the error is the RMS of that ratio minus 1 over the last fifth of one l = 2 period (offset and
+wobble both count). Particles
 thrown off the body (beyond 1.5 times the cube's corner distance from the median centre) are
 counted and left out of the extents, which a single stray particle would otherwise decide.
 """
@@ -68,10 +69,11 @@ def run(level: int, variant: str) -> dict:
     t = np.array([q["t"] for q in r.samples])
     y = np.array([q["ratio"] for q in r.samples])
     if r.failed:
-        return row(NAME, variant, r, None, "final_extent_ratio_minus_1")
-    tail = t >= 0.9 * T_END - 1e-12
+        return row(NAME, variant, r, None, "rms_extent_ratio_minus_1_late")
+    tail = t >= 0.8 * T_END - 1e-12
     final = float(y[tail].mean())
-    return row(NAME, variant, r, final - 1.0, "final_extent_ratio_minus_1", ratio_start=float(y[0]),
+    rms = float(np.sqrt(np.mean((y[tail] - 1.0) ** 2)))
+    return row(NAME, variant, r, rms, "rms_extent_ratio_minus_1_late", ratio_start=float(y[0]),
                ratio_final=final, ratio_min=float(y.min()), time_to_ratio_1_1=settle_time(t, y, 1.1),
                principal_axis_ratio_final=float(r.samples[-1]["axes"]),
                ejected_max=int(max(q["ejected"] for q in r.samples)),

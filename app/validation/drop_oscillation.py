@@ -1,6 +1,8 @@
 """Drop oscillation: the l = 2 mode of a free drop against Rayleigh and Lamb (validation.md 2.2).
 
-A sphere of water (R about 1 cm, zero gravity) starts with the velocity field of the
+A sphere of water (R about 1 cm, zero gravity) first settles for half a period under heavy
+damping (the Laplace-pressure set-up: a lattice sphere is not in equilibrium, and its start-up
+currents would swamp the mode), then starts again from there with the velocity field of the
 axisymmetric l = 2 mode, v = U (-x, 2y, -z) / R, which is divergence free. The axis ratio
 sqrt(<dy^2>/<dx^2>) then oscillates at omega_2 = sqrt(8 sigma / (rho R^3)) and decays at Lamb's
 rate 5 nu / R^2 (viscosity is set so that 1/rate is about three periods). R is the radius of the
@@ -10,6 +12,7 @@ sphere holding the particles' volume.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
@@ -24,6 +27,7 @@ STIFFNESS = 4.0  # c = 2 m/s: the Laplace pressure compresses the drop by 0.4 %
 LEVELS = (6, 8, 10)  # R / spacing
 AMPLITUDE = 0.1  # pole displacement / R
 PERIODS = 2.2
+SETTLE = 0.5  # periods of heavily damped settling first
 
 
 def rayleigh_omega(sigma: float, rho: float, radius: float, l: int = 2) -> float:
@@ -72,13 +76,28 @@ def analyse(t: np.ndarray, ratio: np.ndarray, omega_theory: float, decay_theory:
     }
 
 
+def settled(level: int, variant: str) -> tuple[np.ndarray, float]:
+    """Positions of the drop after SETTLE periods with the Laplace case's damping, and the
+    seconds spent advancing."""
+    import sim
+    from app.validation import laplace_pressure
+
+    fluid = sim.build(laplace_pressure.scene(level, variant))
+    frames = 25
+    t0 = time.perf_counter()
+    for _ in range(frames):
+        fluid.advance(SETTLE * 2 * math.pi / OMEGA_NOMINAL / frames)
+    return fluid.state().positions, time.perf_counter() - t0
+
+
 def run(level: int, variant: str) -> dict:
     sc = scene(level, variant)
     s = sc["fluid"]["spacing"]
     info = {}
+    x_settled, settle_s = settled(level, variant)
 
     def setup(fluid):
-        x = fluid.state().positions
+        x = x_settled
         r_eff = equivalent_radius(len(x), s)
         w = rayleigh_omega(SIGMA, RHO, r_eff)
         info.update(radius=r_eff, omega=w)
@@ -89,11 +108,13 @@ def run(level: int, variant: str) -> dict:
 
     t_end = PERIODS * 2 * math.pi / OMEGA_NOMINAL
     r = run_scene(sc, t_end, t_end / 120, probe, setup=setup)
+    r.wall_s += settle_s
     t = np.array([q["t"] for q in r.samples])
     y = np.array([q["ratio"] for q in r.samples])
     decay_theory = lamb_decay_rate(MU / RHO, info["radius"])
     if r.failed or len(t) < 20:
-        return row(NAME, variant, r, None, "rel_err_omega_l2", radius=info["radius"])
+        return row(NAME, variant, r, None, "rel_err_omega_l2", radius=info["radius"], settle_s=settle_s)
     a = analyse(t, y, info["omega"], decay_theory)
     return row(NAME, variant, r, a["rel_err_omega"], "rel_err_omega_l2", radius=info["radius"], **a,
+               settle_s=round(settle_s, 3),
                series={"t": thin(t.round(6).tolist()), "ratio": thin(y.round(5).tolist())})

@@ -26,7 +26,8 @@ DETAILS = {
     "hydrostatic": [("slope_ratio", "slope/(-rho g) {:.3f}"), ("slope_ratio_bulk", "bulk {:.3f}"),
                     ("bottom_ratio", "p_bottom/ref {:.3f}")],
     "momentum": [("drift_P", "dP {:.2g}"), ("drift_L", "dL {:.2g}")],
-    "cube_to_sphere": [("ratio_start", "start {:.3f}"), ("time_to_ratio_1_1", "t(ratio<1.1) {:.3f} s")],
+    "cube_to_sphere": [("ratio_final", "late mean {:.3f}"), ("ratio_min", "min {:.3f}"),
+                       ("time_to_ratio_1_1", "t(ratio<1.1) {:.3f} s"), ("ejected_max", "thrown off {}")],
 }
 
 
