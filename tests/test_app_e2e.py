@@ -163,14 +163,12 @@ def test_same_recording_replayed_twice_gives_identical_states(work, recording, s
 def test_window_under_xvfb_shows_the_water(work, recording, scene_file):
     import cv2
 
-    disp = f":{90 + os.getpid() % 500}"
-    xvfb = subprocess.Popen(["Xvfb", disp, "-screen", "0", "640x480x24", "-nolisten", "tcp"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    # -displayfd: the server picks a free display number and writes it to our pipe when ready.
+    xvfb = subprocess.Popen(["Xvfb", "-displayfd", "1", "-screen", "0", "640x480x24", "-nolisten", "tcp"],
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
-        for _ in range(50):
-            if Path(f"/tmp/.X11-unix/X{disp[1:]}").exists():
-                break
-            time.sleep(0.1)
+        disp = f":{xvfb.stdout.readline().strip()}"
+        assert disp != ":", "Xvfb did not start"
         env = dict(os.environ, DISPLAY=disp)
         video = work / "window.mp4"
         proc = subprocess.Popen(
