@@ -27,6 +27,8 @@ def register(sub) -> None:
     p.add_argument("--report", action="store_true",
                    help="evaluate on the labelled clips of the shared media (precision, recall, latency)")
     p.add_argument("--all", action="store_true", help="with --report: also list the unlabelled clips")
+    p.add_argument("--workers", type=int, default=1,
+                   help="with --report: clips in parallel processes (ms/frame then includes contention)")
     p.add_argument("--heldout", action="store_true",
                    help="with --report: add the held-out composited clips (not used for tuning)")
     p.set_defaults(func=_run)
@@ -95,7 +97,8 @@ def _report(args) -> int:
     media = evaluate.media_dir()
     if media is None:
         raise UserError("shared media not found: set WATERDROP_MEDIA or put it at ../shared/media")
-    results = evaluate.evaluate(media, unlabelled=args.all, heldout=args.heldout)
+    results = evaluate.evaluate(media, unlabelled=args.all, heldout=args.heldout,
+                                workers=max(args.workers, 1))
     if args.json:
         s = evaluate.summary(results)
         s["per_clip"] = [r.to_dict() for r in results]

@@ -213,21 +213,39 @@ def unlabelled_files(media: Path) -> list[Path]:
             if p.suffix in (".mp4", ".gif", ".mkv") and p not in labelled]
 
 
-def evaluate(media: Path, synthetic: bool = True, files: bool = True,
-             unlabelled: bool = False, heldout: bool = False) -> list[ClipResult]:
-    res = []
+def _job(job: tuple) -> ClipResult:
+    """One clip, by name or path (picklable, for worker processes)."""
+    what, media, a, b, c = job
+    if what == "spec":
+        spec = {s.name: s for s in synthetic_specs() + heldout_specs()}[a]
+        r = run_synthetic(spec, Path(media))
+    else:
+        r = run_file(Path(a), b, c)
+    log.info("%s: %s", r.name, r.events)
+    return r
+
+
+def evaluate(media: Path, synthetic: bool = True, files: bool = True, unlabelled: bool = False,
+             heldout: bool = False, workers: int = 1) -> list[ClipResult]:
+    """Runs the chosen clips (each with its own tracker) and scores them, in a fixed order.
+
+    workers > 1 spreads the clips over that many fresh processes; results are the same, only the
+    per-clip ms/frame then includes the contention between them.
+    """
     specs = (synthetic_specs() if synthetic else []) + (heldout_specs() if heldout else [])
-    for spec in specs:
-        res.append(run_synthetic(spec, media))
-        log.info("%s: %s", spec.name, res[-1].events)
+    jobs = [("spec", str(media), s.name, None, None) for s in specs]
     if files:
-        for p, kind, truth in labelled_files(media):
-            res.append(run_file(p, kind, truth))
-            log.info("%s: %s", p.name, res[-1].events)
+        jobs += [("file", str(media), str(p), kind, truth) for p, kind, truth in labelled_files(media)]
     if unlabelled:
-        for p in unlabelled_files(media):
-            res.append(run_file(p, "unlabelled", None))
-    return res
+        jobs += [("file", str(media), str(p), "unlabelled", None) for p in unlabelled_files(media)]
+    if workers <= 1:
+        return [_job(j) for j in jobs]
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    # spawn: fresh interpreters, never a fork of a process that already runs MediaPipe threads
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        return list(pool.map(_job, jobs))
 
 
 def summary(results: list[ClipResult]) -> dict:

@@ -5,6 +5,7 @@ latency (the same as `python -m app gestures --report`).
 """
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -22,7 +23,8 @@ def media():
 
 @pytest.fixture(scope="module")
 def results(media):
-    return {r.name: r for r in evaluate.evaluate(media)}
+    # two processes: the tracker runs on one core, so the clips take half the time on two
+    return {r.name: r for r in evaluate.evaluate(media, workers=min(2, os.cpu_count() or 1))}
 
 
 def test_tracker_matches_mediapipe_reference(media):
