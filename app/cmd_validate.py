@@ -70,7 +70,7 @@ def _check_out(out: Path, force: bool) -> None:
 def _jobs(cases: list[str], stability: bool, quick: bool) -> list[dict]:
     import importlib
 
-    from app.validation import VARIANTS
+    from app.validation import EXTRA_CURVATURE, SURFACE_CASES, VARIANTS
     from app.validation import stability as stab
 
     jobs = []
@@ -79,6 +79,9 @@ def _jobs(cases: list[str], stability: bool, quick: bool) -> list[dict]:
         for level in levels[:1] if quick else levels:
             for v in VARIANTS:
                 jobs.append({"kind": "case", "case": case, "level": level, "variant": v})
+            if case in SURFACE_CASES and not quick:
+                jobs.append({"kind": "case", "case": case, "level": level, "variant": "accurate",
+                             "curvature": EXTRA_CURVATURE})
     if stability:
         jobs += [{"kind": "stability", "entry": n, "quick": quick} for n in stab.entry_names(quick)]
     return jobs
@@ -86,7 +89,8 @@ def _jobs(cases: list[str], stability: bool, quick: bool) -> list[dict]:
 
 def _label(spec: dict) -> str:
     if spec["kind"] == "case":
-        return f"{spec['case']} {spec['variant']} level {spec['level']}"
+        v = spec["variant"] + (f"+{spec['curvature']}" if spec.get("curvature") else "")
+        return f"{spec['case']} {v} level {spec['level']}"
     return f"stability {spec['entry']}"
 
 
@@ -123,7 +127,8 @@ def _run(args) -> int:
             crashed += 1
             log.error("%s: %s", label, r["error_message"])
             if spec["kind"] == "case":
-                r.update(case=spec["case"], variant=spec["variant"], level=spec["level"], particles=None,
+                v = spec["variant"] + (f"+{spec['curvature']}" if spec.get("curvature") else "")
+                r.update(case=spec["case"], variant=v, level=spec["level"], particles=None,
                          error=None, error_name=None, wall_s=None)
             else:
                 r.update(case=spec["entry"], ok=False, status="crashed", detail=r["error_message"])

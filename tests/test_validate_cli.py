@@ -155,3 +155,32 @@ def test_report_from_an_earlier_result(tmp_path, capsys):
     assert main(["validate", "--from-json", str(bad), "--out", str(tmp_path / "x")]) == 2
     assert "is not JSON" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_job_list_full_and_quick():
+    from app.cmd_validate import _jobs
+    from app.validation import CASES
+
+    full = _jobs(list(CASES), True, quick=False)
+    quick = _jobs(list(CASES), True, quick=True)
+    case_jobs = [j for j in full if j["kind"] == "case"]
+    assert len([j for j in case_jobs if "curvature" not in j]) == 6 * 3 * 2
+    assert {j["case"] for j in case_jobs if j.get("curvature")} == {"drop_oscillation", "laplace_pressure",
+                                                                    "cube_to_sphere"}
+    assert len([j for j in quick if j["kind"] == "case"]) == 6 * 2
+    assert any(j.get("entry") == "long_run_1000_steps" for j in quick)
+    assert any(j.get("entry") == "long_run_100000_steps" for j in full)
+
+
+def test_physics_overrides_apply_on_top():
+    from app.validation import common
+
+    sc = {"physics": {"pressure": "general"}, "fluid": {}}
+    assert common.with_overrides(sc) is sc
+    common.PHYSICS_OVERRIDES["curvature"] = "normal_divergence"
+    try:
+        out = common.with_overrides(sc)
+    finally:
+        common.PHYSICS_OVERRIDES.clear()
+    assert out["physics"] == {"pressure": "general", "curvature": "normal_divergence"}
+    assert sc["physics"] == {"pressure": "general"}

@@ -11,6 +11,18 @@ import numpy as np
 
 G = 9.81
 
+# physics keys every scene of this process gets on top of its own (a job sets them, e.g.
+# {"curvature": "normal_divergence"} for the surface-tension cases' extra variant)
+PHYSICS_OVERRIDES: dict = {}
+
+
+def with_overrides(scene: dict) -> dict:
+    if not PHYSICS_OVERRIDES:
+        return scene
+    out = dict(scene)
+    out["physics"] = {**scene.get("physics", {}), **PHYSICS_OVERRIDES}
+    return out
+
 
 @dataclass
 class SimRun:
@@ -40,7 +52,7 @@ def run_scene(scene: dict, t_end: float, frame: float, probe: Callable[[object],
     import sim
 
     t0 = time.perf_counter()
-    fluid = sim.build(scene)
+    fluid = sim.build(with_overrides(scene))
     if setup is not None:
         setup(fluid)
     run = SimRun(particles=fluid.n, build_s=time.perf_counter() - t0)

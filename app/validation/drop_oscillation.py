@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from app.validation.common import axis_ratio_y, equivalent_radius, row, run_scene, thin
+from app.validation.common import axis_ratio_y, equivalent_radius, row, run_scene, thin, with_overrides
 from app.validation.fitting import fit_damped_cosine
 
 NAME = "drop_oscillation"
@@ -82,7 +82,7 @@ def settled(level: int, variant: str) -> tuple[np.ndarray, float]:
     import sim
     from app.validation import laplace_pressure
 
-    fluid = sim.build(laplace_pressure.scene(level, variant))
+    fluid = sim.build(with_overrides(laplace_pressure.scene(level, variant)))
     frames = 25
     t0 = time.perf_counter()
     for _ in range(frames):

@@ -20,12 +20,24 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def run_job(spec: dict) -> dict:
-    """Run a job in this process. spec: {"kind": "case", "case", "level", "variant"} or
-    {"kind": "stability", "entry", "quick"}."""
+    """Run a job in this process. spec: {"kind": "case", "case", "level", "variant",
+    "curvature" (optional sim physics.curvature)} or {"kind": "stability", "entry", "quick"}."""
     if spec["kind"] == "case":
+        from app.validation import common
+
         mod = importlib.import_module(f"app.validation.{spec['case']}")
-        r = mod.run(spec["level"], spec["variant"])
+        curv = spec.get("curvature")
+        common.PHYSICS_OVERRIDES.clear()
+        if curv:
+            common.PHYSICS_OVERRIDES["curvature"] = curv
+        try:
+            r = mod.run(spec["level"], spec["variant"])
+        finally:
+            common.PHYSICS_OVERRIDES.clear()
         r["level"] = spec["level"]
+        if curv:
+            r["variant"] = f"{spec['variant']}+{curv}"
+            r["curvature"] = curv
         return _with_backend(r)
     from app.validation import stability
 

@@ -110,6 +110,19 @@ def markdown(result: dict) -> str:
         a, g = best.get("accurate", {}), best.get("general", {})
         lines.append(f"| {case} | {_fmt(a.get('error'))} | {_fmt(g.get('error'))} | "
                      f"{_fmt(a.get('wall_s'), '{:.1f}')} | {_fmt(g.get('wall_s'), '{:.1f}')} |")
+    extra = [r for r in result["cases"] if r["variant"] not in VARIANTS]
+    if extra:
+        lines += ["", "## Other curvature estimate (accurate pressure form)", "",
+                  "`physics.curvature = \"normal_divergence\"` against the paper's -lap(rho)/|grad rho|, "
+                  "same levels:", "",
+                  "| case | particles | error paper | error normal_divergence | details normal_divergence |",
+                  "|---|---|---|---|---|"]
+        for r in extra:
+            base = [q for q in result["cases"] if q["case"] == r["case"] and q["variant"] == "accurate"
+                    and q.get("level") == r.get("level")]
+            lines.append(f"| {r['case']} | {r.get('particles', '-')} | "
+                         f"{_fmt(base[0].get('error')) if base else '-'} | {_fmt(r.get('error'))} | "
+                         f"{_details(r)} |")
     if result.get("stability"):
         lines += ["", "## Stability matrix", ""]
         lines.append("| entry | ok | status | detail |")
@@ -164,7 +177,9 @@ def plots(result: dict, folder: str) -> list[str]:
         rows_n = math.ceil(len(cases) / cols)
         fig, axes = plt.subplots(rows_n, cols, figsize=(5 * cols, 4 * rows_n), squeeze=False)
         for ax, case in zip(axes.flat, cases, strict=False):
-            for v, style in zip(VARIANTS, ("o-", "s--"), strict=True):
+            present = list(dict.fromkeys(r["variant"] for r in result["cases"] if r["case"] == case))
+            present = [v for v in VARIANTS if v in present] + [v for v in present if v not in VARIANTS]
+            for v, style in zip(present, ("o-", "s--", "^:", "d-."), strict=False):
                 rs = sorted((r for r in result["cases"] if r["case"] == case and r["variant"] == v
                              and r.get("error") is not None and r.get("wall_s")), key=lambda r: r["wall_s"])
                 if rs:
