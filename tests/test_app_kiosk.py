@@ -145,3 +145,30 @@ def test_simulation_failure_resets_the_scene_and_the_loop_goes_on(tmp_path, capl
     st = fluid.state()
     assert np.isfinite(st.positions).all() and np.abs(st.velocities).max() < 5.0  # a calm, fresh scene
     assert st.time < 20 / 30  # the clock restarted with the scene
+
+
+def test_attract_mode_plays_the_bundled_visit_and_moves_the_glass(tmp_path):
+    import sim
+    from app.loop import ContainerDrive
+
+    path = tmp_path / "tiny.toml"
+    path.write_text(TINY)
+    sc = scenes.load(str(path))
+    assert scenes.load("kiosk").kiosk.attract_recording == RECORDING
+    fluid = sim.build(sc.physics())
+    clock = Clock()
+    feed = Feed(lambda: Camera(clock, fail_after=None), live=True, threaded=False, camera_thread=False,
+                clock=clock, sleep=clock.sleep, open_attract=lambda: wiring.open_source(str(RECORDING)),
+                attract_after=1.0)
+    kiosk = Kiosk(fluid=fluid, feed=feed, make_interaction=lambda: Interaction(sc.control_mapping()),
+                  pacer=Pacer(fps=30.0, fixed=0.25), renderer=Picture(), clock=clock, sleep=clock.sleep,
+                  drive=ContainerDrive(sc.kiosk.container_max_speed, sc.kiosk.container_max_accel))
+    summary = kiosk.run(frames=30 * 5)
+    recs = summary.records
+    first = next(i for i, r in enumerate(recs) if r.attract)
+    assert 25 <= first <= 35  # nobody there for 1 s
+    assert not any(r.state == "engaged" for r in recs[:first])
+    engaged = [r for r in recs[first:] if r.state == "engaged"]
+    assert engaged, "the recorded wave did not engage"
+    xs = [r.container[0] for r in engaged]
+    assert max(xs) - min(xs) > 0.005  # the recorded hand dragged the glass
