@@ -143,13 +143,18 @@ def test_wave_then_push_headless_to_mp4(work, clip, scene_file):
 
 def test_same_recording_replayed_twice_gives_identical_states(work, recording, scene_file):
     states = []
+    log = work / "kiosk.log"
     for i in range(2):
         npz = work / f"state{i}.npz"
         r = cli("run", "--scene", scene_file, "--source", str(recording), "--out", str(work / f"det{i}.mp4"),
-                "--size", "64x36", "--frames", "50", "--json", "--save-state", str(npz), "--no-window")
+                "--size", "64x36", "--frames", "50", "--json", "--save-state", str(npz), "--no-window",
+                "--log", str(log))
         s = _summary(r)
         assert s["frames"] == 50
         states.append(dict(np.load(npz)))
+    # --log: both runs appended to the log file, as well as to stderr.
+    text = log.read_text()
+    assert text.count("done: 50 frames") == 2 and "wave -> engaged" in text
     a, b = states
     assert a["positions"].shape[0] > 300
     for key in ("positions", "velocities", "densities", "container_position", "time"):
