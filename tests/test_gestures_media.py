@@ -92,3 +92,21 @@ def test_report(results):
     assert s["wave"]["recall"] >= 0.9 and s["wave"]["precision"] >= 0.9
     assert s["push"]["recall"] >= 0.9 and s["push"]["precision"] >= 0.9
     assert s["wave"]["latency_max_s"] < 2.5 and s["push"]["latency_max_s"] < 1.2
+
+
+def test_legacy_fallback_agrees_with_tasks(media):
+    from gestures.sources import open_source
+    from gestures.tracker import HandTracker
+
+    def track(prefer):
+        with open_source(str(media / "derived" / "synth_wave_1p5hz.avi")) as src, \
+                HandTracker(prefer=prefer) as tr:
+            frames = [fr for fr, _ in zip(src, range(30), strict=False)]
+            return tr.api, [tr.observe(fr) for fr in frames]
+
+    (api_l, legacy), (api_t, tasks) = track("legacy"), track("tasks")
+    assert (api_l, api_t) == ("legacy", "tasks")
+    for a, b in zip(legacy, tasks, strict=True):
+        assert len(a) == len(b) == 1
+        assert a[0].handedness == b[0].handedness  # legacy labels are swapped to the Tasks convention
+        assert np.abs(a[0].pixels - b[0].pixels).mean() < 3.0
