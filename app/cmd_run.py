@@ -174,6 +174,7 @@ def _run(args) -> int:
         present = win.size
     sink = sinks.TeeSink(outs)
     from app.loop import ContainerDrive, Kiosk
+    from sim import backend as sim_backend
 
     hud = None if (args.no_hud or not k.hud) else wiring.hud_function()
     kiosk = Kiosk(fluid=parts.fluid, feed=feed, make_interaction=wiring.interaction_factory(sc),
@@ -198,7 +199,7 @@ def _run(args) -> int:
             tracker.close()
     out = summary.as_dict()
     out.update(scene=sc.name, source=spec, particles=parts.fluid.n,
-               backend=__import__("sim").backend.backend(),
+               backend=sim_backend.backend(),
                startup_to_first_frame_s=summary.first_frame_age_s,
                build_s={k2: round(v, 3) for k2, v in parts.build_s.items()})
     if args.save_state:
