@@ -369,7 +369,10 @@ def composite_container(env: ti.template(), o, d, behind, t_limit, kind, cpos,
     acc = ti.Vector([0.0, 0.0, 0.0])
     trans = ti.Vector([1.0, 1.0, 1.0])
     last = -1.0
-    for _ in range(3):  # front to back: pick the nearest wall not yet composited
+    crossings = 0
+    for s in ti.static(range(3)):
+        crossings += ti.select(ts[s] < t_limit, 1, 0)
+    for _ in range(crossings):  # front to back: pick the nearest wall not yet composited
         best = -1
         tb = INF
         for s in ti.static(range(3)):
