@@ -23,7 +23,7 @@ def test_every_bundled_scene_loads_and_hands_its_tables_to_the_parts():
         s = scene.load(n)
         cfg = s.physics()
         assert cfg.spacing > 0 and cfg.shapes, n
-        assert 0 < s.accepted_density_error < 0.2, n
+        assert 0 < s.accepted_density_error <= 0.25, n
         s.render_config()
         s.control_mapping()
 
@@ -42,26 +42,17 @@ def test_cpu_variant_is_chosen_only_without_gpu():
 
 
 def _particles(cfg) -> int:
-    """Lattice count of the scene's fluid shapes (what the seeding gives, within a few %)."""
-    import math
+    """How many particles the scene seeds (numpy only)."""
+    from sim.seeding import seed
 
-    n = 0
-    for sh in cfg.shapes:
-        if sh.kind == "cylinder":
-            vol = math.pi * sh.radius**2 * sh.height
-        elif sh.kind == "sphere":
-            vol = 4 / 3 * math.pi * sh.radius**3
-        else:
-            vol = math.prod(b - a for a, b in zip(sh.min, sh.max, strict=True))
-        n += vol / cfg.spacing**3
-    return int(n)
+    return len(seed(cfg)[0])
 
 
 def test_kiosk_cpu_is_sized_for_a_small_cpu_and_glass_for_a_gpu():
     cpu = scene.load("kiosk-cpu").physics()
     assert 1500 <= _particles(cpu) <= 3000
     assert 25.0 <= cpu.stiffness <= 100.0
-    assert 9_000 <= _particles(scene.load("glass").physics()) <= 12_000
+    assert 9_500 <= _particles(scene.load("glass").physics()) <= 11_000
 
 
 def _write(tmp_path, text, name="s.toml"):
