@@ -92,6 +92,8 @@ class Renderer:
         self.tmax = ti.ndarray(ti.f32, shape=self.n_tiles)
         self.set_camera(rc.camera)
         self._plan = None
+        self._fp = np.zeros(tracer.FP_SIZE, np.float32)
+        self._ip = np.zeros(tracer.IP_SIZE, np.int32)
         self._no_fluid = volume.plan_grid(np.zeros(3), np.zeros(3), self.spacing, rc.voxel, rc.smoothing,
                                           rc.max_grid)
         # Compile now, so the first real frame is not slow.
@@ -225,12 +227,33 @@ class Renderer:
         tracer.clear_tiles(self.tmin, self.tmax, self.n_tiles, 1)
 
     def _trace(self, out: np.ndarray, has_fluid: bool, plan: volume.GridPlan, cargs, rect) -> None:
-        rc = self.rc
+        rc, c = self.rc, self.camera
         kind, cpos, cyaw, crad, cheight, csize = cargs
-        tracer.trace(out, self.bg, self.env, self.dens, self.grad, self.occ, self.tmin, self.tmax,
-                     self.width, self.height, *self._cam_args, self.camera.tan_half,
-                     int(has_fluid), plan.origin, plan.voxel, plan.dims, plan.blocks, rc.iso, rc.step,
-                     rc.bisection, rc.absorption, kind, cpos, cyaw, crad, cheight, csize, rect,
+        fp, ip = self._fp, self._ip
+        fp[tracer.FP_EYE:tracer.FP_EYE + 3] = c.eye
+        fp[tracer.FP_FWD:tracer.FP_FWD + 3] = c.fwd
+        fp[tracer.FP_RIGHT:tracer.FP_RIGHT + 3] = c.right
+        fp[tracer.FP_UP:tracer.FP_UP + 3] = c.up
+        fp[tracer.FP_TAN] = c.tan_half
+        fp[tracer.FP_ORIGIN:tracer.FP_ORIGIN + 3] = plan.origin
+        fp[tracer.FP_VOXEL] = plan.voxel
+        fp[tracer.FP_ISO] = rc.iso
+        fp[tracer.FP_STEP] = rc.step
+        fp[tracer.FP_ABSORB:tracer.FP_ABSORB + 3] = rc.absorption
+        fp[tracer.FP_CPOS:tracer.FP_CPOS + 3] = cpos
+        fp[tracer.FP_CYAW] = cyaw
+        fp[tracer.FP_CRAD] = crad
+        fp[tracer.FP_CHEIGHT] = cheight
+        fp[tracer.FP_CSIZE:tracer.FP_CSIZE + 3] = csize
+        ip[tracer.IP_W] = self.width
+        ip[tracer.IP_H] = self.height
+        ip[tracer.IP_FLUID] = int(has_fluid)
+        ip[tracer.IP_DIMS:tracer.IP_DIMS + 3] = plan.dims
+        ip[tracer.IP_BLOCKS:tracer.IP_BLOCKS + 3] = plan.blocks
+        ip[tracer.IP_BISECT] = rc.bisection
+        ip[tracer.IP_KIND] = kind
+        ip[tracer.IP_RECT:tracer.IP_RECT + 4] = rect
+        tracer.trace(out, self.bg, self.env, self.dens, self.grad, self.occ, self.tmin, self.tmax, fp, ip,
                      rc.refraction == "two_surface", rc.absorbs, rc.container)
         ti.sync()
 

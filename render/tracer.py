@@ -445,15 +445,39 @@ def bake_background(bg: V2, env: V3, w: ti.i32, h: ti.i32, fwd: ti.math.vec3,
         bg[y, x] = env_lookup(env, camera_ray(x, y, w, h, fwd, right, up, tan_half))
 
 
+# Layout of the parameter arrays `trace` reads (one array each instead of ~30 arguments: the
+# per-argument cost of a launch from Python is a sizeable part of a 20 ms frame).
+FP_EYE, FP_FWD, FP_RIGHT, FP_UP, FP_TAN = 0, 3, 6, 9, 12
+FP_ORIGIN, FP_VOXEL, FP_ISO, FP_STEP, FP_ABSORB = 13, 16, 17, 18, 19
+FP_CPOS, FP_CYAW, FP_CRAD, FP_CHEIGHT, FP_CSIZE = 22, 25, 26, 27, 28
+FP_SIZE = 31
+IP_W, IP_H, IP_FLUID, IP_DIMS, IP_BLOCKS, IP_BISECT, IP_KIND, IP_RECT = 0, 1, 2, 3, 6, 9, 10, 11
+IP_SIZE = 15
+I1 = ti.types.ndarray(dtype=ti.i32, ndim=1)
+
+
+@ti.func
+def _vec3(fp: ti.template(), i: ti.template()):
+    return ti.Vector([fp[i], fp[i + 1], fp[i + 2]])
+
+
+@ti.func
+def _ivec3(ip: ti.template(), i: ti.template()):
+    return ti.Vector([ip[i], ip[i + 1], ip[i + 2]])
+
+
 @ti.kernel
-def trace(out: U3, bg: V2, env: V3, dens: F1, grad: V1, occ: B1, tmin: F1, tmax: F1,
-          w: ti.i32, h: ti.i32, eye: ti.math.vec3, fwd: ti.math.vec3,
-          right: ti.math.vec3, up: ti.math.vec3, tan_half: ti.f32,
-          has_fluid: ti.i32, origin: ti.math.vec3, voxel: ti.f32, dims: ti.math.ivec3,
-          blocks: ti.math.ivec3, iso: ti.f32, step: ti.f32, nbisect: ti.i32, absorption: ti.math.vec3,
-          kind: ti.i32, cpos: ti.math.vec3, cyaw: ti.f32, crad: ti.f32, cheight: ti.f32,
-          csize: ti.math.vec3, rect: ti.math.ivec4,
+def trace(out: U3, bg: V2, env: V3, dens: F1, grad: V1, occ: B1, tmin: F1, tmax: F1, fp: F1, ip: I1,
           two_surface: ti.template(), absorbs: ti.template(), container: ti.template()):
+    w, h, has_fluid, nbisect, kind = ip[IP_W], ip[IP_H], ip[IP_FLUID], ip[IP_BISECT], ip[IP_KIND]
+    dims = _ivec3(ip, IP_DIMS)
+    blocks = _ivec3(ip, IP_BLOCKS)
+    rect = ti.Vector([ip[IP_RECT], ip[IP_RECT + 1], ip[IP_RECT + 2], ip[IP_RECT + 3]])
+    eye, fwd, right, up = _vec3(fp, FP_EYE), _vec3(fp, FP_FWD), _vec3(fp, FP_RIGHT), _vec3(fp, FP_UP)
+    tan_half, voxel, iso, step = fp[FP_TAN], fp[FP_VOXEL], fp[FP_ISO], fp[FP_STEP]
+    origin, absorption = _vec3(fp, FP_ORIGIN), _vec3(fp, FP_ABSORB)
+    cpos, csize = _vec3(fp, FP_CPOS), _vec3(fp, FP_CSIZE)
+    cyaw, crad, cheight = fp[FP_CYAW], fp[FP_CRAD], fp[FP_CHEIGHT]
     # Only pixels inside rect (x0, y0, x1, y1) can show fluid or container; the caller has
     # copied the background everywhere else.
     for y, x in ti.ndrange((rect[1], rect[3]), (rect[0], rect[2])):
