@@ -14,7 +14,7 @@ from pathlib import Path
 
 from app import scene as scenes
 from app import sinks, wiring
-from app.cmd_run import _Fmt, _positive_int, add_common, pacer_for
+from app.cmd_run import _Fmt, _positive_int, add_common, pacer_for, use_thread
 from app.errors import UserError
 
 
@@ -102,7 +102,7 @@ def _run(args) -> int:
     from app.feed import Feed
     from app.loop import ContainerDrive, Kiosk
 
-    feed = Feed(lambda: src, tracker=tracker, live=False, threaded=not args.no_thread)
+    feed = Feed(lambda: src, tracker=tracker, live=False, threaded=use_thread(args))
     video = sinks.VideoSink(args.out, feed.fps, force=args.force)
     progress = Progress(total)
     hud = None if (args.no_hud or not sc.kiosk.hud) else wiring.hud_function()

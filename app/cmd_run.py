@@ -58,7 +58,10 @@ def add_common(p) -> None:
                    help="simulated seconds per source second (default: the scene's; files: 1)")
     p.add_argument("--size", type=_size, default=None, metavar="WxH", help="render resolution")
     p.add_argument("--no-hud", action="store_true", help="no overlay")
-    p.add_argument("--no-thread", action="store_true", help="track in the loop's thread")
+    p.add_argument("--thread", dest="thread", action="store_true", default=None,
+                   help="track the next frame in a thread while this one simulates (default: on a GPU; "
+                        "on 2 CPU cores it measured no faster)")
+    p.add_argument("--no-thread", dest="thread", action="store_false", help="track in the loop's thread")
 
 
 def _positive_int(s: str) -> int:
@@ -91,6 +94,12 @@ def _factor(s: str):
     if not 0.0 < v <= 1.0:
         raise argparse.ArgumentTypeError(f"expected a number in (0, 1] or auto, got {s!r}")
     return v
+
+
+def use_thread(args) -> bool:
+    from sim import backend
+
+    return backend.is_gpu() if args.thread is None else bool(args.thread)
 
 
 def setup_log_file(path: str | None) -> None:
@@ -162,7 +171,7 @@ def _run(args) -> int:
         else:
             log.warning("attract recording %s missing; attract mode off", k.attract_recording)
     feed = Feed(reopen, tracker=tracker, live=live, retry=k.camera_retry, open_attract=attract,
-                attract_after=k.attract_after, threaded=not args.no_thread)
+                attract_after=k.attract_after, threaded=use_thread(args))
     pacer = pacer_for(sc, args, live, feed.fps)
     outs = []
     if args.out:
