@@ -1,11 +1,14 @@
 """One-pass ray caster (paper section 4): march to the iso-surface, bisect, shade with Fresnel.
 
-Per pixel: the camera ray enters the volume's box at I and leaves at O; it marches from I,
-jumping over EMPTY blocks, until a sample lies inside; bisection between the last outside and the
-first inside sample converges to the surface point C. The refracted ray then marches inside the
-fluid (jumping over FULL blocks) to the back surface. The thin container is composited on top
-analytically. Work is in voxel coordinates inside the volume; distances convert back to metres
-for absorption and for depth ordering against the container.
+Per pixel: the camera ray enters the volume's box at I and leaves at O; that span is first cut
+to the depth range its screen tile allows (from the cells that hold surface, see tile_ranges); it
+marches, jumping over EMPTY blocks, until a sample lies inside; bisection between the last outside
+and the first inside sample, then one secant step, converges to the surface point C. The
+refracted ray then marches inside the fluid (jumping over FULL blocks) to the back surface. The
+thin container is composited on top analytically. Work is in voxel coordinates inside the volume;
+distances convert back to metres for absorption and for depth ordering against the container.
+Features a scene does not use (back surface, absorption, container) are compiled out through
+template arguments.
 """
 
 
@@ -263,7 +266,7 @@ def shade_water(env: ti.template(), dens: ti.template(), grad: ti.template(), oc
         if ti.static(absorbs):
             hi = ti.Vector([dims[0] - 1.0, dims[1] - 1.0, dims[2] - 1.0])
             _t0, t_out = box_span(p1, d2, hi)
-            path = t_out * 0.5  # no back surface: half the way across the volume
+            path = t_out * 0.5  # no back surface known: assume half the way across the volume
     if ti.static(absorbs):
         inner = inner * ti.exp(-absorption * (path * voxel))
     return r_in * refl1 + (1.0 - r_in) * inner
