@@ -161,9 +161,8 @@ class Renderer:
         volume.blur(self.tmp_a, self.tmp_b, self.weights, plan.radius, dims, 1, 1.0)
         volume.blur(self.tmp_b, self.dens, self.weights, plan.radius, dims, 0, plan.scale)
         volume.gradient(self.dens, self.grad, dims)
-        volume.classify_blocks(self.dens, self.occ, dims, plan.blocks, rc.iso, volume.BLOCK)
-        if self.use_tiles:
-            volume.classify_blocks(self.dens, self.cells, dims, plan.cells, rc.iso, volume.CELL)
+        volume.classify_blocks(self.dens, self.cells, dims, plan.cells, rc.iso, volume.CELL)
+        volume.blocks_from_cells(self.cells, self.occ, plan.cells, plan.blocks)
         return plan
 
     def probe(self, x: int, y: int) -> tuple[bool, np.ndarray, np.ndarray]:

@@ -181,3 +181,26 @@ def classify_blocks(dens: F1, occ: B1, dims: ti.math.ivec3, blocks: ti.math.ivec
         elif lo >= iso:
             s = FULL
         occ[(bi * blocks[1] + bj) * blocks[2] + bk] = s
+
+
+@ti.kernel
+def blocks_from_cells(cells: B1, occ: B1, ncells: ti.math.ivec3, blocks: ti.math.ivec3):
+    """Block classes from the 2x2x2 cells each block is made of (BLOCK = 2 CELL): a block spans
+    exactly its cells' voxels, so it is EMPTY (FULL) when all its cells are."""
+    ti.static_assert(BLOCK == 2 * CELL)
+    for bi, bj, bk in ti.ndrange(blocks[0], blocks[1], blocks[2]):
+        n_empty = 0
+        n_full = 0
+        for a, b, c in ti.static(ti.ndrange(2, 2, 2)):
+            i = ti.min(2 * bi + a, ncells[0] - 1)
+            j = ti.min(2 * bj + b, ncells[1] - 1)
+            k = ti.min(2 * bk + c, ncells[2] - 1)
+            s = cells[(i * ncells[1] + j) * ncells[2] + k]
+            n_empty += ti.select(s == EMPTY, 1, 0)
+            n_full += ti.select(s == FULL, 1, 0)
+        s = MIXED
+        if n_empty == 8:
+            s = EMPTY
+        elif n_full == 8:
+            s = FULL
+        occ[(bi * blocks[1] + bj) * blocks[2] + bk] = s

@@ -203,3 +203,16 @@ def test_absorption_tints_and_single_refraction_renders():
     # red is absorbed most: the tinted ball loses more red than blue
     loss = (clear.astype(int) - tinted)[water].mean(0)
     assert loss[0] > loss[2] > 0
+
+
+def test_block_classes_from_cells_match_direct_classes(glass):
+    from render import volume
+
+    p = np.concatenate([S.cylinder(0.055, 0.07, SPACING), S.two_drops(SPACING)])
+    plan = glass.build_volume(p)
+    n = int(np.prod(plan.blocks))
+    derived = glass.occ.to_numpy()[:n].copy()
+    volume.classify_blocks(glass.dens, glass.occ, plan.dims, plan.blocks, glass.rc.iso, volume.BLOCK)
+    direct = glass.occ.to_numpy()[:n]
+    assert np.array_equal(derived, direct)
+    assert set(np.unique(direct)) == {volume.EMPTY, volume.MIXED, volume.FULL}
