@@ -88,8 +88,8 @@ class Renderer:
         self._weights_key = None
         self.use_tiles = tiles
         self.n_tiles = (-(-self.width // tracer.TILE)) * (-(-self.height // tracer.TILE))
-        self.tmin = ti.ndarray(ti.f32, shape=self.n_tiles)
-        self.tmax = ti.ndarray(ti.f32, shape=self.n_tiles)
+        self.tmin = ti.ndarray(ti.i32, shape=self.n_tiles)  # float bit patterns, see tracer.clear_tiles
+        self.tmax = ti.ndarray(ti.i32, shape=self.n_tiles)
         self.set_camera(rc.camera)
         self._plan = None
         self._fp = np.zeros(tracer.FP_SIZE, np.float32)

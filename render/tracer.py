@@ -395,15 +395,17 @@ def composite_container(env: ti.template(), o, d, behind, t_limit, kind, cpos,
 
 
 @ti.kernel
-def clear_tiles(tmin: F1, tmax: F1, n: ti.i32,
+def clear_tiles(tmin: B1, tmax: B1, n: ti.i32,
                 everywhere: ti.i32):
     for i in range(n):
-        tmin[i] = ti.select(everywhere, 0.0, INF)
-        tmax[i] = ti.select(everywhere, INF, -INF)
+        # Tiles hold distances >= 0 as their float bit patterns: for such floats the integer
+        # order is the numeric order, so integer atomics (portable, exact) give min and max.
+        tmin[i] = ti.bit_cast(ti.select(everywhere, 0.0, INF), ti.i32)
+        tmax[i] = ti.bit_cast(ti.select(everywhere, INF, 0.0), ti.i32)
 
 
 @ti.kernel
-def tile_ranges(cells: B1, tmin: F1, tmax: F1, ncells: ti.math.ivec3,
+def tile_ranges(cells: B1, tmin: B1, tmax: B1, ncells: ti.math.ivec3,
                 origin: ti.math.vec3, voxel: ti.f32, w: ti.i32, h: ti.i32, eye: ti.math.vec3,
                 fwd: ti.math.vec3, right: ti.math.vec3, up: ti.math.vec3, tan_half: ti.f32) -> ti.i32:
     """Per screen tile, the range of ray distances (m) where the front surface can be.
@@ -436,8 +438,8 @@ def tile_ranges(cells: B1, tmin: F1, tmax: F1, ncells: ti.math.ivec3,
                 y1 = ti.min(ti.cast(ti.floor((py + r) / TILE), ti.i32), th - 1)
                 for ty in range(y0, y1 + 1):
                     for tx in range(x0, x1 + 1):
-                        ti.atomic_min(tmin[ty * tw + tx], dist - rad)
-                        ti.atomic_max(tmax[ty * tw + tx], dist + rad)
+                        ti.atomic_min(tmin[ty * tw + tx], ti.bit_cast(dist - rad, ti.i32))
+                        ti.atomic_max(tmax[ty * tw + tx], ti.bit_cast(dist + rad, ti.i32))
     return near
 
 
@@ -470,7 +472,7 @@ def _ivec3(ip: ti.template(), i: ti.template()):
 
 
 @ti.kernel
-def trace(out: U3, bg: V2, env: V3, dens: F1, grad: V1, occ: B1, tmin: F1, tmax: F1, fp: F1, ip: I1,
+def trace(out: U3, bg: V2, env: V3, dens: F1, grad: V1, occ: B1, tmin: B1, tmax: B1, fp: F1, ip: I1,
           two_surface: ti.template(), absorbs: ti.template(), container: ti.template()):
     w, h, has_fluid, nbisect, kind = ip[IP_W], ip[IP_H], ip[IP_FLUID], ip[IP_BISECT], ip[IP_KIND]
     dims = _ivec3(ip, IP_DIMS)
@@ -492,8 +494,8 @@ def trace(out: U3, bg: V2, env: V3, dens: F1, grad: V1, occ: B1, tmin: F1, tmax:
             hi = ti.Vector([dims[0] - 1.0, dims[1] - 1.0, dims[2] - 1.0])
             t0, t1 = box_span(ov, d, hi)
             tile = (y // TILE) * ((w + TILE - 1) // TILE) + x // TILE
-            t0 = ti.max(t0, tmin[tile] / voxel)
-            t1 = ti.min(t1, tmax[tile] / voxel)
+            t0 = ti.max(t0, ti.bit_cast(tmin[tile], ti.f32) / voxel)
+            t1 = ti.min(t1, ti.bit_cast(tmax[tile], ti.f32) / voxel)
             if t0 < t1:
                 found, th = march(dens, occ, ov, d, t0, t1, dims, blocks, iso, step, nbisect, False)
                 if found:
