@@ -34,10 +34,15 @@ def general_pair(m: ti.f32, pi: ti.f32, rhoi: ti.f32, pj: ti.f32, rhoj: ti.f32, 
 
 @ti.func
 def accurate_wall(pi: ti.f32, rhoi: ti.f32, rho0: ti.f32, gmag: ti.f32, nrm):
-    """Mirror particles behind the wall (p_j = p_i, rest density): pushes along the inward normal."""
-    return 2.0 * pi * rho0 / (rhoi * rhoi) * gmag * nrm
+    """The wall's share rho0 S(d) of the density stores internal energy; its force is minus that
+    energy's gradient, (p_i / rho_i^2) rho0 |grad S| along the inward normal. Mirror particles
+    (p_j = p_i) would give twice this; measured, that keeps a column at rest boiling at ~0.2 m/s
+    (c = 20 m/s), while this settles it to mm/s with a linear p(y) of slope rho0 g within 1 %.
+    The price: the first layer sits closer to the wall (~0.2 spacing) at a higher pressure."""
+    return pi * rho0 / (rhoi * rhoi) * gmag * nrm
 
 
 @ti.func
 def general_wall(pi: ti.f32, rhoi: ti.f32, rho0: ti.f32, gmag: ti.f32, nrm):
-    return pi / rhoi * gmag * nrm
+    """Half the accurate wall force, as the general form has half the bulk pressure gradient."""
+    return 0.5 * pi * rho0 / (rhoi * rhoi) * gmag * nrm

@@ -3,8 +3,8 @@
 Walls are analytic surfaces (a glass: open-topped cylinder with a flat bottom; a box: six planes),
 moving rigidly (position + yaw about the vertical axis). Within the support radius of a wall a
 particle misses the neighbours the wall takes the place of; the missing part is the kernel's
-integral over the half-space behind the wall, in closed form for poly6 (density) and the spiky
-gradient (pressure), scaled once so that the first lattice layer at rest sits at the rest density.
+integral over the half-space behind the wall, in closed form for poly6; the wall's pressure
+force is the gradient of that share. Both are scaled once so that the first lattice layer at rest sits at the rest density.
 The glass's side wall reaches up to the world's ceiling (it is drawn at its own height); the world
 box is a last, hard clamp.
 """
@@ -33,11 +33,16 @@ def wall_density_fraction(u: ti.f32) -> ti.f32:
 
 @ti.func
 def wall_gradient(u: ti.f32, h: ti.f32) -> ti.f32:
-    """|d/dd of the spiky kernel's integral behind a plane at distance d = u*h| (1.5/h at u = 0)."""
+    """|d/dd of the wall's density share| at distance d = u*h: (315/256) (1 - u^2)^4 / h.
+
+    The wall pushes with the gradient of the same share it adds to the density, so moving a
+    particle against the wall's pressure does exactly the work the density change stores. (The
+    spiky kernel's integral, consistent with the fluid pairs, pumped energy into a column at rest.)
+    """
     u = ti.math.clamp(u, 0.0, 1.0)
-    a = 1.0 - u
-    a4 = a * a * a * a
-    return 30.0 / h * (a4 / 4.0 - a4 * a / 5.0)
+    a = 1.0 - u * u
+    a2 = a * a
+    return 315.0 / 256.0 * a2 * a2 / h
 
 
 @ti.func

@@ -57,21 +57,24 @@ def test_settled_column_density_and_bottom_pressure():
     f = sim.build(column())
     for _ in range(30):
         f.advance(1 / 30)
-    bottom, bulk_density = [], []
+    ys, ps, rhos = [], [], []
     for _ in range(10):  # average over a few sound periods of the column
         f.advance(1 / 30)
         st = f.state()
         y = st.positions[:, 1]
-        inner = (np.abs(st.positions[:, 0]) < 0.08 - f.h) & (np.abs(st.positions[:, 2]) < 0.08 - f.h)
-        bulk = inner & (y < y.max() - 2 * f.h)
-        bulk_density.append(st.densities[bulk] / 1000.0)
-        bottom.append(st.pressures[inner & (y < f.spacing)].mean())
-    rho = np.concatenate(bulk_density)
+        bulk = (y > 1.5 * f.h) & (y < y.max() - 2 * f.h)  # away from the floor layer and the surface
+        ys.append(y[bulk])
+        ps.append(st.pressures[bulk])
+        rhos.append(st.densities[bulk] / 1000.0)
+    y, p, rho = np.concatenate(ys), np.concatenate(ps), np.concatenate(rhos)
     assert abs(rho.mean() - 1.0) < 0.01
     assert np.abs(rho - 1.0).max() < 0.03
-    height = f.n * f.mass / (1000.0 * 0.16 * 0.16)  # from the water's volume
-    assert np.mean(bottom) == pytest.approx(1000.0 * G * height, rel=0.05)
-    assert f.stats()["max_speed"] < 0.5
+    slope, bottom = np.polyfit(y, p, 1)  # p(y) = rho0 g (H - y): the line's value at the floor
+    height = f.n * f.mass / (1000.0 * 0.16 * 0.16)  # water height from its volume
+    assert bottom == pytest.approx(1000.0 * G * height, rel=0.05)
+    assert -slope == pytest.approx(1000.0 * G, rel=0.2)
+    speeds = np.linalg.norm(f.state().velocities, axis=1)
+    assert np.median(speeds) < 0.02 and speeds.max() < 0.5  # settled, not boiling
 
 
 def test_zero_and_one_particle_are_sane():
