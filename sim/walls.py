@@ -4,7 +4,8 @@ Walls are analytic surfaces (a glass: open-topped cylinder with a flat bottom; a
 moving rigidly (position + yaw about the vertical axis). Within the support radius of a wall a
 particle misses the neighbours the wall takes the place of; the missing part is the kernel's
 integral over the half-space behind the wall, in closed form for poly6; the wall's pressure
-force is the gradient of that share. Both are scaled once so that the first lattice layer at rest sits at the rest density.
+force is the gradient of that share. Both are scaled once so that the first lattice layer at
+rest sits at the rest density.
 The glass's side wall reaches up to the world's ceiling (it is drawn at its own height); the world
 box is a last, hard clamp.
 """
