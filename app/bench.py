@@ -50,13 +50,19 @@ def time_steps(scene: dict, steps: int, warmup: int = 5) -> dict:
     t0 = time.perf_counter()
     _run_substeps(fluid, warmup)
     compile_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    done = _run_substeps(fluid, steps)  # one launch a substep: the headline number
+    wall = time.perf_counter() - t0
+    fluid.profile = True  # then one kernel a pass, for the phase breakdown
+    _run_substeps(fluid, 2)
     fluid.timers = dict.fromkeys(fluid.timers, 0.0)
     t0 = time.perf_counter()
-    done = _run_substeps(fluid, steps)
-    wall = time.perf_counter() - t0
+    profiled = _run_substeps(fluid, max(2, steps // 2))
+    wall_profiled = time.perf_counter() - t0
     return {"particles": fluid.n, "ms_per_step": round(1000 * wall / done, 3), "steps": done,
             "first_steps_s": round(compile_s, 2),
-            "phases_ms": {k: round(1000 * v / done, 3) for k, v in fluid.timers.items()}}
+            "ms_per_step_per_pass_kernels": round(1000 * wall_profiled / profiled, 3),
+            "phases_ms": {k: round(1000 * v / profiled, 3) for k, v in fluid.timers.items()}}
 
 
 def _run_substeps(fluid, count: int) -> int:

@@ -30,6 +30,8 @@ PHASES = ("grid", "density", "surface_tension", "forces", "xsph", "integrate")
 class Fluid:
     def __init__(self, cfg: PhysicsConfig):
         self.cfg = cfg
+        # True: one kernel per pass with a timer each (see `timers`); False: one launch a substep
+        self.profile = False
         self._x0, self._v0 = seed(cfg)
         self.capacity = len(self._x0)
         self.solver = Solver(cfg, self.capacity)
@@ -148,9 +150,13 @@ class Fluid:
             dt = left / k
             f0 = done / frame_interval
             f1 = (done + dt) / frame_interval
-            s.set_container(_lerp(pos0, pos1, f0), yaw0 + (yaw1 - yaw0) * f0,
-                            _lerp(pos0, pos1, f1), yaw0 + (yaw1 - yaw0) * f1, dt)
-            self._step_passes(dt)
+            pose = (_lerp(pos0, pos1, f0), yaw0 + (yaw1 - yaw0) * f0,
+                    _lerp(pos0, pos1, f1), yaw0 + (yaw1 - yaw0) * f1)
+            if self.profile:
+                s.set_container(*pose, dt)
+                self._step_passes(dt)
+            else:
+                s.substep(self.n, dt, *pose)
             self._check(dt)
             done += dt
             left = frame_interval - done if k > 1 else 0.0

@@ -62,7 +62,7 @@ class NeighbourGrid:
         return (c[2] * d[1] + c[1]) * d[0] + c[0]
 
     @ti.func
-    def _count_and_scan(self, x, n):
+    def count_and_scan(self, x, n):
         # the particles' bounding box, in blocks, then one serial pass over the blocks
         for b in range(self.blocks):
             lo = ti.math.vec3(1e30)
@@ -103,34 +103,23 @@ class NeighbourGrid:
                 total += self.count[c]
             self.start[self.num_cells[None]] = total
 
-    @ti.kernel
-    def _sort_serial(self, x: ti.template(), n: ti.i32):
-        self._count_and_scan(x, n)
+    @ti.func
+    def scatter_serial(self, n):
         ti.loop_config(serialize=True)
         for i in range(n):
             c = self.cell[i]
             self.slot[i] = self.start[c] + self.fill[c]
             self.fill[c] += 1
 
-    @ti.kernel
-    def _sort_atomic(self, x: ti.template(), n: ti.i32):
-        self._count_and_scan(x, n)
+    @ti.func
+    def scatter_atomic(self, n):
         for i in range(n):
             c = self.cell[i]
             self.slot[i] = self.start[c] + ti.atomic_add(self.fill[c], 1)
 
-    def sort(self, x, n: int) -> None:
-        """Give each particle its slot in cell order (self.slot); the owner of the particle
-        arrays applies it, then calls `collect` per particle."""
-        if self.deterministic and not self.parallel_device:
-            self._sort_serial(x, n)
-        else:
-            self._sort_atomic(x, n)
-            if self.deterministic:
-                self._sort_cells(n)
-
-    @ti.kernel
-    def _sort_cells(self, n: ti.i32):
+    @ti.func
+    def sort_cells(self, n):
+        """Within each cell, particles in their previous order (deterministic on a GPU)."""
         for i in range(n):
             self.owner[self.slot[i]] = i
         for c in range(self.num_cells[None]):
@@ -145,6 +134,30 @@ class NeighbourGrid:
                 self.owner[b + 1] = key
         for k in range(n):
             self.slot[self.owner[k]] = k
+
+    @ti.func
+    def sort_pass(self, x, n, serial: ti.template(), cell_sort: ti.template()):
+        """Give each particle its slot in cell order (self.slot); the owner of the particle
+        arrays applies it, then calls `collect` per particle."""
+        self.count_and_scan(x, n)
+        if ti.static(serial):
+            self.scatter_serial(n)
+        else:
+            self.scatter_atomic(n)
+            if ti.static(cell_sort):
+                self.sort_cells(n)
+
+    def mode(self) -> tuple[bool, bool]:
+        """(serial scatter, per-cell sort) for the current settings."""
+        serial = self.deterministic and not self.parallel_device
+        return serial, self.deterministic and not serial
+
+    @ti.kernel
+    def _sort(self, x: ti.template(), n: ti.i32, serial: ti.template(), cell_sort: ti.template()):
+        self.sort_pass(x, n, serial, cell_sort)
+
+    def sort(self, x, n: int) -> None:
+        self._sort(x, n, *self.mode())
 
     @ti.func
     def gap(self, u: ti.f32, c: ti.i32) -> ti.f32:

@@ -159,8 +159,8 @@ class Solver:
 
     # --- passes ---------------------------------------------------------------------------------
 
-    @ti.kernel
-    def density(self, n: ti.i32):
+    @ti.func
+    def _density(self, n):
         """Apply the grid's order, find neighbours, then density and pressure (EOS)."""
         for i in range(n):
             k = self.grid.slot[i]
@@ -191,8 +191,8 @@ class Solver:
                 p = ti.max(p, 0.0)
             self.p[i] = p
 
-    @ti.kernel
-    def curvature(self, n: ti.i32):
+    @ti.func
+    def _curvature(self, n):
         for i in range(n):
             xi = self.x[i]
             g = vec3(0.0)
@@ -235,8 +235,8 @@ class Solver:
                                                   poly6(d.dot(d), self.h2, self.c_poly6))
             self.kappa_bar[i] = kb
 
-    @ti.kernel
-    def forces(self, n: ti.i32, dt: ti.f32):
+    @ti.func
+    def _forces(self, n, dt):
         """Accelerations; updates velocities (symplectic Euler)."""
         for i in range(n):
             xi = self.x[i]
@@ -286,8 +286,8 @@ class Solver:
         for i in range(n):
             self.v[i] += dt * self.tmp3[i]
 
-    @ti.kernel
-    def smooth_velocity(self, n: ti.i32):
+    @ti.func
+    def _xsph(self, n):
         for i in range(n):
             xi = self.x[i]
             vi = self.v[i]
@@ -302,8 +302,8 @@ class Solver:
         for i in range(n):
             self.v[i] = self.v_new[i]
 
-    @ti.kernel
-    def integrate(self, n: ti.i32, dt: ti.f32):
+    @ti.func
+    def _integrate(self, n, dt):
         """Positions, then collision with the container (at its end-of-substep pose) and the world;
         then the reductions read back by the host."""
         for i in range(n):
@@ -381,13 +381,8 @@ class Solver:
 
     # --- host side ------------------------------------------------------------------------------
 
-    def set_container(self, pos0, yaw0: float, pos1, yaw1: float, dt: float) -> None:
-        self._set_container(*pos0, yaw0, *pos1, yaw1, dt)
-
-    @ti.kernel
-    def _set_container(self, x0: ti.f32, y0: ti.f32, z0: ti.f32, yaw0: ti.f32, x1: ti.f32, y1: ti.f32,
-                       z1: ti.f32, yaw1: ti.f32, dt: ti.f32):
-        # one launch instead of a dozen field writes from Python, every substep
+    @ti.func
+    def _pose(self, x0, y0, z0, yaw0, x1, y1, z1, yaw1, dt):
         self.c_pos[0] = vec3(x0, y0, z0)
         self.c_pos[1] = vec3(x1, y1, z1)
         self.c_yaw[0] = yaw0
@@ -399,6 +394,54 @@ class Solver:
         if dt > 0.0:
             self.c_vel[None] = (self.c_pos[1] - self.c_pos[0]) / dt
             self.c_omega[None] = (yaw1 - yaw0) / dt
+
+    # --- kernels: one per pass (timed phases), or the whole substep in one launch -----------------
+
+    @ti.kernel
+    def set_pose(self, x0: ti.f32, y0: ti.f32, z0: ti.f32, yaw0: ti.f32, x1: ti.f32, y1: ti.f32,
+                 z1: ti.f32, yaw1: ti.f32, dt: ti.f32):
+        self._pose(x0, y0, z0, yaw0, x1, y1, z1, yaw1, dt)
+
+    @ti.kernel
+    def density(self, n: ti.i32):
+        self._density(n)
+
+    @ti.kernel
+    def curvature(self, n: ti.i32):
+        self._curvature(n)
+
+    @ti.kernel
+    def forces(self, n: ti.i32, dt: ti.f32):
+        self._forces(n, dt)
+
+    @ti.kernel
+    def smooth_velocity(self, n: ti.i32):
+        self._xsph(n)
+
+    @ti.kernel
+    def integrate(self, n: ti.i32, dt: ti.f32):
+        self._integrate(n, dt)
+
+    @ti.kernel
+    def _substep(self, n: ti.i32, dt: ti.f32, x0: ti.f32, y0: ti.f32, z0: ti.f32, yaw0: ti.f32, x1: ti.f32,
+                 y1: ti.f32, z1: ti.f32, yaw1: ti.f32, serial: ti.template(), cell_sort: ti.template()):
+        # Each pass's loops stay top-level (parallel, with a barrier between them); one launch
+        # saves the per-kernel start-up that dominates small scenes.
+        self._pose(x0, y0, z0, yaw0, x1, y1, z1, yaw1, dt)
+        self.grid.sort_pass(self.x, n, serial, cell_sort)
+        self._density(n)
+        if ti.static(self.use_st):
+            self._curvature(n)
+        self._forces(n, dt)
+        if ti.static(self.use_xsph):
+            self._xsph(n)
+        self._integrate(n, dt)
+
+    def substep(self, n: int, dt: float, pose0, yaw0: float, pose1, yaw1: float) -> None:
+        self._substep(n, dt, *pose0, yaw0, *pose1, yaw1, *self.grid.mode())
+
+    def set_container(self, pos0, yaw0: float, pos1, yaw1: float, dt: float) -> None:
+        self.set_pose(*pos0, yaw0, *pos1, yaw1, dt)
 
     def set_force(self, force, center, strength: float, radius: float) -> None:
         self.force[None] = list(force)
