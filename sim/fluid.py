@@ -242,6 +242,8 @@ class Fluid:
         )
 
     def stats(self) -> dict:
+        """Last frame's substeps and dt (and what limited it), max speed, density error, neighbour
+        overflow, time, steps; timers_ms per phase accumulate while `profile` is True."""
         rho = self.solver.rho.to_numpy()[: self.n] / self.cfg.rest_density
         return {
             **self._last,
