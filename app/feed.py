@@ -2,9 +2,11 @@
 
 `Feed.next()` returns one `FeedFrame` per loop iteration, or None when a file source ends.
 
-- Tracking of the next frame runs in a worker thread while the loop simulates and renders the
-  current one. The loop always waits for frame k before using it, so a file source gives the same
-  frames and hands in the same order every time (deterministic).
+- With `threaded`, tracking of the next frame runs in a worker thread while the loop simulates
+  and renders the current one. The loop always waits for frame k before using it, so a file
+  source gives the same frames and hands in the same order every time (deterministic).
+- A camera is read in a thread of its own that keeps only the newest frame: frames that came in
+  while the loop was busy are stale and dropped, and a camera that stalls never blocks the loop.
 - A live camera that fails (an exception, or its iterator ending) is not the end: the feed keeps
   producing empty frames at the nominal rate with a notice, tries to reopen the camera every
   `retry` seconds and carries on when it is back.
