@@ -19,9 +19,12 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections import deque
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
+
+from gestures.types import Frame
 
 log = logging.getLogger("waterdrop.feed")
 
@@ -36,6 +39,7 @@ class FeedFrame:
     attract: bool = False  # hands come from the attract recording
     restart: bool = False  # the interaction should start afresh (visitor arrived, demo restarted)
     track_ms: float = 0.0
+    skipped: list = field(default_factory=list)  # (t, hands) of camera frames dropped before this one
     extra: dict = field(default_factory=dict)
 
 
@@ -60,13 +64,22 @@ class _Opened:
 class _CameraReader(_Opened):
     """A live source read in its own thread, keeping only the newest frame, so a camera that
     stalls (a driver reconnecting, a device unplugged that has not errored yet) never blocks
-    the loop: `next(timeout)` returns None when no new frame came in time."""
+    the loop: `next(timeout)` returns None when no new frame came in time.
 
-    def __init__(self, src) -> None:
+    With a tracker, every camera frame is tracked here, as it arrives, and the hands of the
+    frames the loop skips are kept (`skipped`): the gesture classifiers then see the camera's
+    full rate even when the loop runs slower than the camera."""
+
+    def __init__(self, src, tracker=None, keep: int = 120) -> None:
         super().__init__(src)
+        self._tracker = tracker
         self._cond = threading.Condition()
         self._latest = None
+        self._latest_ms = 0.0
         self._seq = self._seen = 0
+        self._history: deque = deque(maxlen=keep)  # (seq, t, hands) of tracked frames
+        self.skipped: list[tuple[float, list]] = []
+        self.track_ms = 0.0
         self._error: BaseException | None = None
         self._done = self._stop = False
         self._thread = threading.Thread(target=self._read, name="camera", daemon=True)
@@ -75,9 +88,17 @@ class _CameraReader(_Opened):
     def _read(self) -> None:
         try:
             for frame in self.it:
+                ms = 0.0
+                if self._tracker is not None and frame.hands is None and frame.image is not None:
+                    t0 = time.perf_counter()
+                    hands = self._tracker.observe(frame)
+                    ms = (time.perf_counter() - t0) * 1000.0
+                    frame = Frame(index=frame.index, t=frame.t, image=frame.image, hands=list(hands))
                 with self._cond:
-                    self._latest = frame
                     self._seq += 1
+                    self._latest, self._latest_ms = frame, ms
+                    if frame.hands is not None:
+                        self._history.append((self._seq, float(frame.t), frame.hands))
                     self._cond.notify_all()
                 if self._stop:
                     return
@@ -97,7 +118,10 @@ class _CameraReader(_Opened):
                     return None
                 self._cond.wait(left)
             if self._seq != self._seen:
-                self._seen = self._seq  # frames overwritten meanwhile were stale: dropped
+                # Frames overwritten meanwhile were stale: dropped, but their hands are kept.
+                self.skipped = [(t, h) for q, t, h in self._history if self._seen < q < self._seq]
+                self._seen = self._seq
+                self.track_ms = self._latest_ms
                 return self._latest
             if self._error is not None:
                 raise self._error
@@ -122,6 +146,7 @@ class Feed:
         attract_after: float = 20.0,
         threaded: bool = True,
         camera_thread: bool = True,
+        track_every_frame: bool = True,
         stall_after: float = 5.0,
         clock: Callable[[], float] = time.monotonic,
         sleep: Callable[[float], None] = time.sleep,
@@ -136,6 +161,7 @@ class Feed:
         self.live = bool(getattr(src, "is_live", False)) if live is None else live
         # A camera gets its own reader thread (never blocks the loop); files are read in order.
         self._camera_thread = camera_thread and self.live
+        self._track_in_camera = track_every_frame and self._camera_thread and tracker is not None
         self._stall_after = stall_after
         self._main: _Opened | None = self._wrap(src)
         self.fps = float(fps or getattr(src, "fps", 0) or 30.0)
@@ -186,7 +212,9 @@ class Feed:
     # --- one frame (runs in the worker thread) -----------------------------------------------
 
     def _wrap(self, src) -> _Opened:
-        return _CameraReader(src) if self._camera_thread else _Opened(src)
+        if self._camera_thread:
+            return _CameraReader(src, tracker=self._tracker if self._track_in_camera else None)
+        return _Opened(src)
 
     def _produce(self) -> FeedFrame | None:
         if self._ended:
@@ -215,7 +243,11 @@ class Feed:
                 self._lose(f"{type(e).__name__}: {e}")
             else:
                 self._last_frame_at = self._clock()
-                return self._observe(frame)
+                ff = self._observe(frame)
+                if isinstance(self._main, _CameraReader):
+                    ff.skipped = self._main.skipped
+                    ff.track_ms = ff.track_ms or self._main.track_ms
+                return ff
         return self._lost_frame()
 
     def _stalled_frame(self) -> FeedFrame:

@@ -258,9 +258,18 @@ class Kiosk:
         self._t_loop += interval
         if ff.restart:
             self.interaction = self._make_interaction()
+        events: list[str] = []
+        if not ff.attract:
+            # Camera frames the loop was too slow to show were still tracked: the classifiers
+            # get them in order, at their own times, so gestures keep the camera's full rate.
+            for t_h, hands_h in ff.skipped:
+                lag = ff.t - t_h
+                if 0.0 < lag < self.pacer.max_gap:
+                    early = self.interaction.update(self._t_loop - lag, hands_h)
+                    events += [getattr(e, "gesture", str(e)) for e in (getattr(early, "events", None) or [])]
         out = self.interaction.update(self._t_loop, ff.hands)
         self._state = getattr(out, "state", "idle")
-        events = [getattr(e, "gesture", str(e)) for e in (getattr(out, "events", None) or [])]
+        events += [getattr(e, "gesture", str(e)) for e in (getattr(out, "events", None) or [])]
         if events:
             self.last_gesture = events[-1]
             log.info("t=%.2f frame %d: %s -> %s", ff.t, ff.index, ", ".join(events), self._state)

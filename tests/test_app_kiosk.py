@@ -172,3 +172,82 @@ def test_attract_mode_plays_the_bundled_visit_and_moves_the_glass(tmp_path):
     assert engaged, "the recorded wave did not engage"
     xs = [r.container[0] for r in engaged]
     assert max(xs) - min(xs) > 0.005  # the recorded hand dragged the glass
+
+
+class RecordedCamera:
+    """A live camera at 30 fps in real time whose frames carry an image; the hands that a
+    tracker finds in frame k are those of the bundled visit's frame k (see VisitTracker)."""
+
+    is_live = True
+    fps = 30.0
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.closed = False
+
+    def __iter__(self):
+        import time
+
+        t0 = time.monotonic()
+        for i in range(self.n):
+            due = t0 + i / 30
+            time.sleep(max(0.0, due - time.monotonic()))
+            if self.closed:
+                return
+            yield Frame(index=i, t=due, image=np.zeros((4, 4, 3), np.uint8))
+
+    def close(self) -> None:
+        self.closed = True
+
+
+class VisitTracker:
+    def __init__(self) -> None:
+        from gestures.recording import read_recording
+
+        self.frames = read_recording(RECORDING)[1]
+        self.calls = 0
+
+    def observe(self, frame):
+        self.calls += 1
+        return self.frames[frame.index].hands
+
+
+class SlowPicture(Picture):
+    def frame(self, positions, container):
+        import time
+
+        time.sleep(0.08)  # a loop slower than the camera: most camera frames are dropped
+        return super().frame(positions, container)
+
+
+def test_a_slow_loop_still_classifies_every_camera_frame(tmp_path):
+    import sim
+
+    path = tmp_path / "tiny.toml"
+    path.write_text(TINY)
+    sc = scenes.load(str(path))
+    fluid = sim.build(sc.physics())
+    fluid.advance(1 / 30)  # compile now: a first frame seconds late would age the dropped frames out
+    fluid.reset()
+    tracker = VisitTracker()
+    updates = []
+
+    class Counting(Interaction):
+        def update(self, t, hands, frame=None):
+            updates.append(t)
+            return super().update(t, hands, frame)
+
+    feed = Feed(lambda: RecordedCamera(len(tracker.frames)), tracker=tracker, live=True, threaded=False)
+    kiosk = Kiosk(fluid=fluid, feed=feed, make_interaction=lambda: Counting(sc.control_mapping()),
+                  pacer=Pacer(fps=30.0, fixed=0.1), renderer=SlowPicture())
+    summary = kiosk.run(frames=40)
+    shown = [r for r in summary.records if r.index >= 0]
+    last = shown[-1].index
+    assert summary.dropped > 40  # the loop showed fewer than half of the camera's frames
+    # ... but the classifiers saw every one, in time order (plus one empty update for each frame
+    # made while the camera was late, if the machine is busy).
+    late = len(summary.records) - len(shown)
+    assert len(updates) == last + 1 + late
+    assert all(b > a for a, b in zip(updates, updates[1:], strict=False))
+    assert tracker.calls >= last + 1
+    assert any("wave" in r.events for r in summary.records)  # the visit's wave at 1.3 s
