@@ -309,15 +309,18 @@ class Solver:
         for i in range(n):
             v = self.v[i]
             x = self.x[i] + dt * v
+            # A margin of its own for each particle (from its id): particles pushed back into
+            # the same corner must not land on one point, where SPH cannot part them again.
+            margin = self.wall_margin * (1.0 + 0.2 * ti.math.fract(ti.cast(self.ids[i], ti.f32) * 0.6180339887))
             if ti.static(self.n_surfaces > 0):
                 for s in range(self.n_surfaces):
                     dist, nrm = self.surface(s, x, 1)
-                    if dist < self.wall_margin:
-                        x += (self.wall_margin - dist) * nrm
+                    if dist < margin:
+                        x += (margin - dist) * nrm
                         v = self.collide(v, self.wall_velocity(x), nrm)
             for axis in ti.static(range(3)):
-                lo = self.world_lo[axis] + self.wall_margin
-                hi = self.world_hi[axis] - self.wall_margin
+                lo = self.world_lo[axis] + margin
+                hi = self.world_hi[axis] - margin
                 if x[axis] < lo:
                     x[axis] = lo
                     v[axis] = ti.max(v[axis], 0.0)

@@ -176,3 +176,13 @@ def test_gpu_scatter_with_cell_sort_matches_the_serial_scatter():
             f.advance(1 / 30, sim.Control(container_position=(0.01 * k, 0.0, 0.0)))
         runs.append(f.state().positions)
     assert np.array_equal(runs[0], runs[1])
+
+
+def test_particles_pushed_into_a_corner_keep_distinct_positions():
+    f = sim.build(column(height=0.1))
+    corner = np.full((f.n, 3), -3.0, np.float32)  # everyone towards the box's lower corner
+    f.set_particles(f.state().positions, corner)
+    f.advance(1 / 120)
+    x = f.state().positions
+    assert len(np.unique(x, axis=0)) == f.n
+    f.set_particles(x, f.state().velocities)  # a state can always be loaded back
