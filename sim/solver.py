@@ -311,7 +311,8 @@ class Solver:
             x = self.x[i] + dt * v
             # A margin of its own for each particle (from its id): particles pushed back into
             # the same corner must not land on one point, where SPH cannot part them again.
-            margin = self.wall_margin * (1.0 + 0.2 * ti.math.fract(ti.cast(self.ids[i], ti.f32) * 0.6180339887))
+            spread = ti.math.fract(ti.cast(self.ids[i], ti.f32) * 0.6180339887)
+            margin = self.wall_margin * (1.0 + 0.2 * spread)
             if ti.static(self.n_surfaces > 0):
                 for s in range(self.n_surfaces):
                     dist, nrm = self.surface(s, x, 1)
