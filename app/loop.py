@@ -305,8 +305,11 @@ class Kiosk:
             if self.show_hud and self.hud is not None:
                 img = self.hud(img, self._hud_lines(ff), self._skeleton(out), self.hint)
         render_wall = clock() - tr
+        waited = 0.0
         if self.pace_wall:
+            tw = clock()
             self._wait_until_due(ff.t)
+            waited = clock() - tw
         quit_asked = False
         if self.sink is not None and img is not None:
             for cmd in self.sink.write(img) or ():
@@ -318,7 +321,8 @@ class Kiosk:
                 elif cmd == "hud":
                     self.show_hud = not self.show_hud
         t_end = clock()
-        work = (t_end - t0) - (t_fed - t0)  # time blocked on the feed is not the loop's cost
+        # time blocked on the feed or waiting for the frame's due time is not the loop's cost
+        work = (t_end - t0) - (t_fed - t0) - waited
         self.pacer.observe(sim_wall, sim_dt, work)
         self._account(ff, state, events, {
             "feed_wait": (t_fed - t0) * 1e3, "track": ff.track_ms, "sim": sim_wall * 1e3,
