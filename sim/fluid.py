@@ -191,7 +191,7 @@ class Fluid:
         s.forces(n, dt)
         t4 = time.perf_counter()
         if s.use_xsph:
-            s.smooth_velocity(n)
+            s.smooth_velocity(n, dt)
         t5 = time.perf_counter()
         s.integrate(n, dt)
         t6 = time.perf_counter()

@@ -26,7 +26,7 @@ BLOCK = 256
 @ti.data_oriented
 class NeighbourGrid:
     def __init__(self, capacity: int, world_min, world_max, h: float, max_neighbours: int,
-                 deterministic: bool, parallel_device: bool = False):
+                 deterministic: bool, parallel_device: bool = False, serial: bool = False):
         self.h = float(h)
         self.cell_size = 0.5 * self.h
         world_res = [max(1, math.ceil((b - a) / self.cell_size)) + 2 for a, b in zip(world_min, world_max,
@@ -35,6 +35,7 @@ class NeighbourGrid:
         self.max_nb = int(max_neighbours)
         self.deterministic = bool(deterministic)
         self.parallel_device = bool(parallel_device)
+        self.serial = bool(serial)  # run every loop on one thread (small fluids on a CPU)
         self.blocks = (capacity + BLOCK - 1) // BLOCK
         self.owner = ti.field(ti.i32, shape=capacity)  # slot -> particle (GPU deterministic mode)
         self.cell = ti.field(ti.i32, shape=capacity)
@@ -62,8 +63,9 @@ class NeighbourGrid:
         return (c[2] * d[1] + c[1]) * d[0] + c[0]
 
     @ti.func
-    def count_and_scan(self, x, n):
+    def count_and_scan(self, x, n, serial: ti.template()):
         # the particles' bounding box, in blocks, then one serial pass over the blocks
+        ti.loop_config(serialize=self.serial)
         for b in range(self.blocks):
             lo = ti.math.vec3(1e30)
             hi = ti.math.vec3(-1e30)
@@ -86,14 +88,13 @@ class NeighbourGrid:
             self.origin[None] = lo
             self.dims[None] = dims
             self.num_cells[None] = dims[0] * dims[1] * dims[2]
-        for c in range(self.num_cells[None]):
-            self.count[c] = 0
-        for i in range(n):
+        ti.loop_config(serialize=self.serial)
+        for i in range(n):  # counts are zero here: the scan below clears what it read
             ci = self.cell_index(self.cell_coord(x[i]))
             self.cell[i] = ci
             ti.atomic_add(self.count[ci], 1)
         # A serial scan: a few thousand cells cost microseconds, and Taichi's parallel
-        # prefix sum does not run on the CPU backend.
+        # prefix sum does not run on the CPU backend. The serial scatter shares its task.
         ti.loop_config(serialize=True)
         for _ in range(1):
             total = 0
@@ -101,18 +102,17 @@ class NeighbourGrid:
                 self.start[c] = total
                 self.fill[c] = 0
                 total += self.count[c]
+                self.count[c] = 0
             self.start[self.num_cells[None]] = total
-
-    @ti.func
-    def scatter_serial(self, n):
-        ti.loop_config(serialize=True)
-        for i in range(n):
-            c = self.cell[i]
-            self.slot[i] = self.start[c] + self.fill[c]
-            self.fill[c] += 1
+            if ti.static(serial):
+                for i in range(n):
+                    c = self.cell[i]
+                    self.slot[i] = self.start[c] + self.fill[c]
+                    self.fill[c] += 1
 
     @ti.func
     def scatter_atomic(self, n):
+        ti.loop_config(serialize=self.serial)
         for i in range(n):
             c = self.cell[i]
             self.slot[i] = self.start[c] + ti.atomic_add(self.fill[c], 1)
@@ -120,8 +120,10 @@ class NeighbourGrid:
     @ti.func
     def sort_cells(self, n):
         """Within each cell, particles in their previous order (deterministic on a GPU)."""
+        ti.loop_config(serialize=self.serial)
         for i in range(n):
             self.owner[self.slot[i]] = i
+        ti.loop_config(serialize=self.serial)
         for c in range(self.num_cells[None]):
             lo = self.start[c]
             hi = self.start[c + 1]
@@ -132,6 +134,7 @@ class NeighbourGrid:
                     self.owner[b + 1] = self.owner[b]
                     b -= 1
                 self.owner[b + 1] = key
+        ti.loop_config(serialize=self.serial)
         for k in range(n):
             self.slot[self.owner[k]] = k
 
@@ -139,10 +142,8 @@ class NeighbourGrid:
     def sort_pass(self, x, n, serial: ti.template(), cell_sort: ti.template()):
         """Give each particle its slot in cell order (self.slot); the owner of the particle
         arrays applies it, then calls `collect` per particle."""
-        self.count_and_scan(x, n)
-        if ti.static(serial):
-            self.scatter_serial(n)
-        else:
+        self.count_and_scan(x, n, serial)
+        if ti.static(not serial):
             self.scatter_atomic(n)
             if ti.static(cell_sort):
                 self.sort_cells(n)

@@ -28,6 +28,7 @@ from sim.kernels import (
 
 vec3 = ti.math.vec3
 REDUCE_BLOCK = 256
+SERIAL_MAX_PARTICLES = 1000
 
 
 @ti.data_oriented
@@ -110,8 +111,14 @@ class Solver:
         blocks = (cap + REDUCE_BLOCK - 1) // REDUCE_BLOCK
         self.red_block = ti.Vector.field(3, ti.f32, shape=blocks)
         self.red_block_i = ti.Vector.field(2, ti.i32, shape=blocks)
-        self.grid = NeighbourGrid(cap, cfg.world_min, cfg.world_max, h, cfg.max_neighbours,
-                                  cfg.deterministic, parallel_device=backend.is_gpu())
+        # On the CPU a parallel loop costs ~60 us to start (two cores), more than the O(N) work of
+        # the light loops (bounding box, counting, reordering, reductions) for any scene here:
+        # those run on one thread; the neighbour loops too for small fluids.
+        cpu = not backend.is_gpu()
+        self.serial_light = cpu
+        self.serial_heavy = cpu and cap <= SERIAL_MAX_PARTICLES
+        self.grid = NeighbourGrid(cap, cfg.world_min, cfg.world_max, h, cfg.max_neighbours, cfg.deterministic,
+                                  parallel_device=backend.is_gpu(), serial=self.serial_light)
 
     # --- particle order ------------------------------------------------------------------------
 
@@ -162,16 +169,19 @@ class Solver:
     @ti.func
     def _density(self, n):
         """Apply the grid's order, find neighbours, then density and pressure (EOS)."""
+        ti.loop_config(serialize=self.serial_light)
         for i in range(n):
             k = self.grid.slot[i]
             self.tmp3[k] = self.x[i]
             self.tmp3b[k] = self.v[i]
             self.tmpi[k] = self.ids[i]
+        ti.loop_config(serialize=self.serial_light)
         for i in range(n):
             self.x[i] = self.tmp3[i]
             self.v[i] = self.tmp3b[i]
             self.ids[i] = self.tmpi[i]
         self.grid.overflow[None] = 0
+        ti.loop_config(serialize=self.serial_heavy)
         for i in range(n):
             self.grid.collect(i, self.x)
             xi = self.x[i]
@@ -193,6 +203,7 @@ class Solver:
 
     @ti.func
     def _curvature(self, n):
+        ti.loop_config(serialize=self.serial_heavy)
         for i in range(n):
             xi = self.x[i]
             g = vec3(0.0)
@@ -224,6 +235,7 @@ class Solver:
                             num += vj * (nj - ni).dot(gw)
                             den += vj * gw.norm() * d.norm()
                 self.kappa[i] = surface_tension.sheet_divergence_curvature(num, den)
+        ti.loop_config(serialize=self.serial_heavy)
         for i in range(n):
             xi = self.x[i]
             ki = self.kappa[i]
@@ -238,6 +250,7 @@ class Solver:
     @ti.func
     def _forces(self, n, dt):
         """Accelerations; updates velocities (symplectic Euler)."""
+        ti.loop_config(serialize=self.serial_heavy)
         for i in range(n):
             xi = self.x[i]
             vi = self.v[i]
@@ -281,33 +294,35 @@ class Solver:
                 rad = self.radial_ks[1]
                 if rad > 0.0 and rl < rad and rl > 1e-9:
                     a += self.radial_ks[0] * (1.0 - rl / rad) / rl * rr
-            self.tmp3[i] = a
-        # a separate loop: the one above still reads neighbours' velocities (viscosity)
-        for i in range(n):
-            self.v[i] += dt * self.tmp3[i]
+            self.tmp3[i] = a  # applied by _xsph / _integrate: neighbours still read v here
 
     @ti.func
-    def _xsph(self, n):
+    def _xsph(self, n, dt):
+        """XSPH on the velocities after this step's forces (v + dt a), into v_new."""
+        ti.loop_config(serialize=self.serial_heavy)
         for i in range(n):
             xi = self.x[i]
-            vi = self.v[i]
+            vi = self.v[i] + dt * self.tmp3[i]
             rhoi = self.rho[i]
             dv = vec3(0.0)
             for k in range(self.grid.nnbr[i]):
                 j = self.grid.nbr[i, k]
                 d = xi - self.x[j]
-                dv += xsph.pair(self.mass, vi, self.v[j], rhoi, self.rho[j],
-                                poly6(d.dot(d), self.h2, self.c_poly6))
+                vj = self.v[j] + dt * self.tmp3[j]
+                dv += xsph.pair(self.mass, vi, vj, rhoi, self.rho[j], poly6(d.dot(d), self.h2, self.c_poly6))
             self.v_new[i] = vi + self.eps * dv
-        for i in range(n):
-            self.v[i] = self.v_new[i]
 
     @ti.func
     def _integrate(self, n, dt):
         """Positions, then collision with the container (at its end-of-substep pose) and the world;
         then the reductions read back by the host."""
+        ti.loop_config(serialize=self.serial_heavy)
         for i in range(n):
-            v = self.v[i]
+            v = vec3(0.0)
+            if ti.static(self.use_xsph):
+                v = self.v_new[i]
+            else:
+                v = self.v[i] + dt * self.tmp3[i]
             x = self.x[i] + dt * v
             # A margin of its own for each particle (from its id): particles pushed back into
             # the same corner must not land on one point, where SPH cannot part them again.
@@ -334,6 +349,7 @@ class Solver:
         # max density, counts of non-finite and escaped particles. Blocks reduce in parallel,
         # then one serial pass over the blocks (contended float atomics cost a density pass).
         nb = (n + REDUCE_BLOCK - 1) // REDUCE_BLOCK
+        ti.loop_config(serialize=self.serial_light)
         for b in range(nb):
             v2max = 0.0
             a2max = 0.0
@@ -419,8 +435,8 @@ class Solver:
         self._forces(n, dt)
 
     @ti.kernel
-    def smooth_velocity(self, n: ti.i32):
-        self._xsph(n)
+    def smooth_velocity(self, n: ti.i32, dt: ti.f32):
+        self._xsph(n, dt)
 
     @ti.kernel
     def integrate(self, n: ti.i32, dt: ti.f32):
@@ -438,7 +454,7 @@ class Solver:
             self._curvature(n)
         self._forces(n, dt)
         if ti.static(self.use_xsph):
-            self._xsph(n)
+            self._xsph(n, dt)
         self._integrate(n, dt)
 
     def substep(self, n: int, dt: float, pose0, yaw0: float, pose1, yaw1: float) -> None:
