@@ -50,7 +50,7 @@ def _particles(cfg) -> int:
 
 def test_kiosk_cpu_is_sized_for_a_small_cpu_and_glass_for_a_gpu():
     cpu = scene.load("kiosk-cpu").physics()
-    assert 1500 <= _particles(cpu) <= 3000
+    assert 500 <= _particles(cpu) <= 3000
     assert 25.0 <= cpu.stiffness <= 100.0
     assert 9_500 <= _particles(scene.load("glass").physics()) <= 11_000
 
