@@ -96,8 +96,8 @@ def _run(args) -> int:
         raise UserError(f"{args.source}: render takes a recording or a video file, not a camera")
     expected = frame_count(args.source)
     total = min(expected, args.frames) if (expected and args.frames) else (args.frames or expected)
-    tracker = wiring.make_tracker() if wiring.needs_tracker(args.source) else None
     sc = wiring.pick_scene(args.scene, exact=args.exact_scene)
+    tracker = wiring.make_tracker(sc.kiosk.hands) if wiring.needs_tracker(args.source) else None
     parts = wiring.build_parts(sc, size=args.size)
     from app.feed import Feed
     from app.loop import ContainerDrive, Kiosk

@@ -147,9 +147,8 @@ def _run(args) -> int:
     live = bool(getattr(src, "is_live", False))
     if args.realtime and live:
         raise UserError("--realtime is for file sources; a camera is real time already")
-    tracker = wiring.make_tracker() if wiring.needs_tracker(spec) else None
-
     sc = wiring.pick_scene(args.scene, exact=args.exact_scene)
+    tracker = wiring.make_tracker(sc.kiosk.hands) if wiring.needs_tracker(spec) else None
     parts = wiring.build_parts(sc, size=args.size)
     k = sc.kiosk
     from app.feed import Feed, RealtimeSource

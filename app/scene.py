@@ -32,7 +32,7 @@ TOP_TABLES = {"scene", "physics", "fluid", "container", "world", "render", "came
               "gestures", "kiosk"}
 SCENE_KEYS = {"name", "description", "accepted_density_error", "cpu_variant", "extends"}
 KIOSK_KEYS = {"attract_recording", "attract_after", "camera_retry", "slow_motion", "min_slow_motion",
-              "hint", "hud", "container_max_speed", "container_max_accel"}
+              "hint", "hud", "container_max_speed", "container_max_accel", "hands"}
 
 
 class SceneError(UserError):
@@ -50,6 +50,8 @@ class KioskConfig:
     hud: bool = True
     container_max_speed: float = 0.6  # m/s of simulated time
     container_max_accel: float = 3.0  # m/s^2: the walls ramp up instead of hammering the water
+    hands: int = 2  # hands the tracker looks for; 1 halves its cost (the palm detector then
+    #                 runs only while no hand is tracked) but follows the best-scored hand
 
 
 @dataclass
@@ -218,6 +220,10 @@ def _check_kiosk_table(path: Path, doc: dict, scene: Scene) -> None:
     for key in ("container_max_speed", "container_max_accel"):
         if key in kt:
             setattr(k, key, _num(path, f"kiosk.{key}", kt[key], 1e-3, 100.0))
+    hands = kt.get("hands", k.hands)
+    if hands not in (1, 2) or isinstance(hands, bool):
+        raise SceneError(f"{path}: kiosk.hands: expected 1 or 2, got {hands!r}")
+    k.hands = hands
     hud = kt.get("hud", True)
     if not isinstance(hud, bool):
         raise SceneError(f"{path}: kiosk.hud: expected true or false, got {hud!r}")

@@ -107,11 +107,11 @@ def needs_tracker(spec: str) -> bool:
     return not spec.lower().endswith(".jsonl")
 
 
-def make_tracker():
+def make_tracker(hands: int = 2):
     from gestures.tracker import HandTracker
 
     try:
-        return HandTracker()
+        return HandTracker(num_hands=hands)
     except Exception as e:  # noqa: BLE001 - a missing model is bad set-up, said in one line
         raise UserError(f"hand tracker unavailable: {e}") from None
 
