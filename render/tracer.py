@@ -98,6 +98,7 @@ def safe_dir(d):
 
 @ti.func
 def sample(dens: ti.template(), p, dims):
+    """Trilinear sample of a scalar or vector volume at voxel coordinates p."""
     hi = ti.Vector([dims[0] - 1.0001, dims[1] - 1.0001, dims[2] - 1.0001])
     q = ti.min(ti.max(p, 0.0), hi)
     i = ti.cast(q, ti.i32)
@@ -199,7 +200,7 @@ def march(dens: ti.template(), occ: ti.template(), o, d, t0, t1, dims, blocks,
 @ti.func
 def surface_normal(grad: ti.template(), p, dims, d):
     """Unit normal at p facing the ray direction d (n . d <= 0); density grows into the fluid."""
-    g = sample_vec(grad, p, dims)
+    g = sample(grad, p, dims)
     n = -d
     ln = g.norm()
     if ln > 1e-12:
@@ -207,24 +208,6 @@ def surface_normal(grad: ti.template(), p, dims, d):
     if n.dot(d) > 0.0:
         n = -n
     return n
-
-
-@ti.func
-def sample_vec(grad: ti.template(), p, dims):
-    hi = ti.Vector([dims[0] - 1.0001, dims[1] - 1.0001, dims[2] - 1.0001])
-    q = ti.min(ti.max(p, 0.0), hi)
-    i = ti.cast(q, ti.i32)
-    f = q - i
-    sz = dims[2]
-    sy = dims[1] * dims[2]
-    b = vidx(i[0], i[1], i[2], dims)
-    c00 = grad[b] * (1.0 - f[2]) + grad[b + 1] * f[2]
-    c01 = grad[b + sz] * (1.0 - f[2]) + grad[b + sz + 1] * f[2]
-    c10 = grad[b + sy] * (1.0 - f[2]) + grad[b + sy + 1] * f[2]
-    c11 = grad[b + sy + sz] * (1.0 - f[2]) + grad[b + sy + sz + 1] * f[2]
-    c0 = c00 * (1.0 - f[1]) + c01 * f[1]
-    c1 = c10 * (1.0 - f[1]) + c11 * f[1]
-    return c0 * (1.0 - f[0]) + c1 * f[0]
 
 
 @ti.func

@@ -43,11 +43,12 @@ OMEGA_NOMINAL = rayleigh_omega(SIGMA, RHO, R)
 MU = RHO * R**2 / (5.0 * 3.0 * 2 * math.pi / OMEGA_NOMINAL)  # Lamb time = 3 periods
 
 
-def scene(level: int, variant: str) -> dict:
+def scene(level: int, variant: str, mu: float = MU) -> dict:
+    """A sphere of water of radius R in zero gravity, R / level spacing, viscosity mu."""
     s = R / level
     return {
         "physics": {"pressure": variant, "stiffness": STIFFNESS, "surface_tension": SIGMA,
-                    "viscosity": MU, "gravity": [0.0, 0.0, 0.0]},
+                    "viscosity": mu, "gravity": [0.0, 0.0, 0.0]},
         "fluid": {"spacing": s, "sphere": [{"center": [0.0, 0.0, 0.0], "radius": R}]},
         "container": {"type": "none"},
         "world": {"min": [-3 * R] * 3, "max": [3 * R] * 3},

@@ -12,8 +12,9 @@ import math
 
 import numpy as np
 
+from app.validation import drop_oscillation
 from app.validation.common import centroid, equivalent_radius, row, run_scene
-from app.validation.drop_oscillation import RHO, SIGMA, STIFFNESS, rayleigh_omega
+from app.validation.drop_oscillation import RHO, SIGMA, rayleigh_omega
 
 NAME = "laplace_pressure"
 R = 0.01
@@ -25,14 +26,7 @@ TAIL = 0.4  # fraction of the run averaged
 
 
 def scene(level: int, variant: str) -> dict:
-    s = R / level
-    return {
-        "physics": {"pressure": variant, "stiffness": STIFFNESS, "surface_tension": SIGMA,
-                    "viscosity": MU, "gravity": [0.0, 0.0, 0.0]},
-        "fluid": {"spacing": s, "sphere": [{"center": [0.0, 0.0, 0.0], "radius": R}]},
-        "container": {"type": "none"},
-        "world": {"min": [-3 * R] * 3, "max": [3 * R] * 3},
-    }
+    return drop_oscillation.scene(level, variant, mu=MU)
 
 
 def inner_outer_pressure(x: np.ndarray, p: np.ndarray, radius: float, spacing: float) -> tuple[float, float]:
