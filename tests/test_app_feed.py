@@ -6,20 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from app_fakes import Clock
 
 from app.feed import Feed, RealtimeSource
 from gestures.types import Frame, HandObservation
-
-
-class Clock:
-    def __init__(self) -> None:
-        self.t = 100.0
-
-    def __call__(self) -> float:
-        return self.t
-
-    def sleep(self, s: float) -> None:
-        self.t += max(s, 0.0)
 
 
 class Camera:
@@ -71,7 +61,7 @@ class Recording:
 
 @pytest.mark.parametrize("threaded", [False, True])
 def test_camera_loss_keeps_frames_coming_and_recovers(threaded):
-    clock = Clock()
+    clock = Clock(100.0)
     opened: list[Camera] = []
     tries = {"n": 0}
 
@@ -109,7 +99,7 @@ def test_camera_loss_keeps_frames_coming_and_recovers(threaded):
 
 
 def test_a_file_source_that_breaks_is_an_error_not_a_reconnect():
-    clock = Clock()
+    clock = Clock(100.0)
     feed = Feed(lambda: Camera(clock, fail_after=3), live=False, threaded=False, clock=clock,
                 sleep=clock.sleep)
     for _ in range(3):
@@ -129,7 +119,7 @@ def test_file_source_end_ends_the_feed():
 
 
 def test_attract_mode_after_quiet_spell_and_visitor_takes_over():
-    clock = Clock()
+    clock = Clock(100.0)
     visitor_from = 30 * 25  # a hand appears 25 s in
 
     def hands(i):
@@ -152,7 +142,7 @@ def test_attract_mode_after_quiet_spell_and_visitor_takes_over():
 
 
 def test_broken_attract_recording_turns_attract_off_without_stopping():
-    clock = Clock()
+    clock = Clock(100.0)
 
     def bad():
         raise ValueError("demo.jsonl: line 3: not JSON")
@@ -165,7 +155,7 @@ def test_broken_attract_recording_turns_attract_off_without_stopping():
 
 
 def test_realtime_source_skips_stale_frames():
-    clock = Clock()
+    clock = Clock(100.0)
     src = RealtimeSource(Recording(30), clock=clock, sleep=clock.sleep)
     got = []
     for f in src:

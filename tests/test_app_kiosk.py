@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from app_fakes import Clock
 
 from app import scene as scenes
 from app import wiring
@@ -29,17 +30,6 @@ center = [0.0, 0.008, 0.0]
 radius = 0.06
 height = 0.1
 """
-
-
-class Clock:
-    def __init__(self) -> None:
-        self.t = 0.0
-
-    def __call__(self) -> float:
-        return self.t
-
-    def sleep(self, s: float) -> None:
-        self.t += max(s, 0.0)
 
 
 class Camera:
