@@ -51,6 +51,7 @@ class NeighbourGrid:
         self.num_cells = ti.field(ti.i32, shape=())
         self.block_lo = ti.Vector.field(3, ti.f32, shape=self.blocks)
         self.block_hi = ti.Vector.field(3, ti.f32, shape=self.blocks)
+        self.block_sum = ti.field(ti.i32, shape=(self.max_cells + BLOCK - 1) // BLOCK)
 
     @ti.func
     def cell_coord(self, p):
@@ -93,22 +94,50 @@ class NeighbourGrid:
             ci = self.cell_index(self.cell_coord(x[i]))
             self.cell[i] = ci
             ti.atomic_add(self.count[ci], 1)
-        # A serial scan: a few thousand cells cost microseconds, and Taichi's parallel
-        # prefix sum does not run on the CPU backend. The serial scatter shares its task.
-        ti.loop_config(serialize=True)
-        for _ in range(1):
-            total = 0
-            for c in range(self.num_cells[None]):
-                self.start[c] = total
-                self.fill[c] = 0
-                total += self.count[c]
-                self.count[c] = 0
-            self.start[self.num_cells[None]] = total
-            if ti.static(serial):
+        if ti.static(serial):
+            # On the CPU a serial scan of a few thousand cells costs microseconds (Taichi's
+            # parallel prefix sum does not run there); the serial scatter shares its task.
+            ti.loop_config(serialize=True)
+            for _ in range(1):
+                total = 0
+                for c in range(self.num_cells[None]):
+                    self.start[c] = total
+                    self.fill[c] = 0
+                    total += self.count[c]
+                    self.count[c] = 0
+                self.start[self.num_cells[None]] = total
                 for i in range(n):
                     c = self.cell[i]
                     self.slot[i] = self.start[c] + self.fill[c]
                     self.fill[c] += 1
+        else:
+            self.blocked_scan()
+
+    @ti.func
+    def blocked_scan(self):
+        """Exclusive prefix sum of the counts in three parallel-friendly passes (for GPUs, where
+        one thread walking every cell would cost milliseconds): sums inside blocks of cells, a
+        serial pass over the block totals, then each block's offset added."""
+        m = self.num_cells[None]
+        nb = (m + BLOCK - 1) // BLOCK
+        for b in range(nb):
+            total = 0
+            for c in range(b * BLOCK, ti.min(m, (b + 1) * BLOCK)):
+                self.start[c] = total
+                total += self.count[c]
+            self.block_sum[b] = total
+        ti.loop_config(serialize=True)
+        for _ in range(1):
+            off = 0
+            for b in range(nb):
+                t = self.block_sum[b]
+                self.block_sum[b] = off
+                off += t
+            self.start[m] = off
+        for c in range(m):
+            self.start[c] += self.block_sum[c // BLOCK]
+            self.fill[c] = 0
+            self.count[c] = 0
 
     @ti.func
     def scatter_atomic(self, n):
