@@ -186,3 +186,15 @@ def test_particles_pushed_into_a_corner_keep_distinct_positions():
     x = f.state().positions
     assert len(np.unique(x, axis=0)) == f.n
     f.set_particles(x, f.state().velocities)  # a state can always be loaded back
+
+
+def test_tait_equation_of_state_holds_a_column():
+    # B = rho0 c^2 / gamma: the same sound speed as the linear form, so about the same compression
+    f = sim.build(column(eos="tait"))
+    for _ in range(20):
+        f.advance(1 / 30)
+    st = f.state()
+    y = st.positions[:, 1]
+    bulk = (y > 1.5 * f.h) & (y < y.max() - 2 * f.h)
+    assert abs(st.densities[bulk].mean() / 1000.0 - 1.0) < 0.01
+    assert (st.pressures >= 0).all() and np.isfinite(st.pressures).all()
