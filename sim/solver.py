@@ -6,7 +6,6 @@ at compile time with `ti.static`; physical constants are compile-time constants 
 """
 
 
-import math
 
 import numpy as np
 import taichi as ti
@@ -479,6 +478,3 @@ class Solver:
         self.v.from_numpy(v)
         self.ids.from_numpy(np.arange(self.capacity, dtype=np.int32))
         self.tmp3.from_numpy(np.zeros((self.capacity, 3), np.float32))
-
-    def sound_speed(self) -> float:
-        return math.sqrt(self.k)
