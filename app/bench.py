@@ -17,9 +17,10 @@ SPACING = 0.05
 
 
 def block_scene(particles: int, **physics) -> dict:
-    nx = max(2, round((particles / 1.25) ** (1 / 3)))
-    ny = max(2, round(particles / (nx * nx)))
-    start = [-1.95, 0.05, -0.5]
+    from app.peer import BLOCK_START, block_dims
+
+    nx, ny = block_dims(particles)
+    start = BLOCK_START
     end = [start[0] + nx * SPACING, start[1] + ny * SPACING, start[2] + nx * SPACING]
     p = {"stiffness": 2450.0, "xsph": 0.1, "dt": "auto", "max_substeps": 100000}  # c = 49.5 m/s
     p.update(physics)

@@ -119,12 +119,21 @@ def _material() -> dict:
             "XSPH": {"xsph": 0.1, "xsphBoundary": 0.0}}
 
 
+BLOCK_START = [-1.95, 0.05, -0.5]  # the block's corner in the 4 x 3 x 1.5 m box centred at (0, 1.5, 0)
+
+
+def block_dims(particles: int) -> tuple[int, int]:
+    """(nx = nz, ny) particles of the dam-break block, 20 x 25 x 20 for 10k, resized to about
+    `particles`; our bench builds the same block (app/bench.py)."""
+    nx = max(2, round((particles / 1.25) ** (1 / 3)))
+    return nx, max(2, round(particles / (nx * nx)))
+
+
 def block_scene(particles: int, spacing: float = 0.05, dt: float = 0.0005) -> dict:
     """The 10k dam-break block of reference/peers.md (20 x 25 x 20 in a 4 x 3 x 1.5 m box, volume
     map walls, k = 2e5), its block resized to about `particles`."""
-    nx = max(2, round((particles / 1.25) ** (1 / 3)))
-    ny = max(2, round(particles / (nx * nx)))
-    start = [-1.95, 0.05, -0.5]
+    nx, ny = block_dims(particles)
+    start = BLOCK_START
     end = [start[0] + (nx + 1) * spacing, start[1] + (ny + 1) * spacing, start[2] + (nx + 1) * spacing]
     return {"Configuration": _config(spacing / 2, dt, 200000.0, 2), "Materials": [_material()],
             "RigidBodies": [_box([0, 1.5, 0], [4, 3, 1.5], [40, 30, 15])],

@@ -138,7 +138,7 @@ class Fluid:
         left = frame_interval
         done = 0.0
         substeps = 0
-        limit, name = self.dt_limit(wall_speed)
+        name = "none"
         while left > 0.0 and self.n > 0:
             limit, name = self.dt_limit(wall_speed)
             if self.cfg.dt is not None:

@@ -19,14 +19,6 @@ def app(*args, timeout=300):
                           text=True, timeout=timeout)
 
 
-@pytest.fixture(scope="module")
-def media():
-    m = evaluate.media_dir()
-    if m is None:
-        pytest.skip("shared media not found (../shared/media or $WATERDROP_MEDIA)")
-    return m
-
-
 def json_events(stdout):
     lines = stdout.splitlines()
     evs = [json.loads(line) for line in lines]  # every stdout line is one JSON object

@@ -14,14 +14,6 @@ from gestures import evaluate
 
 
 @pytest.fixture(scope="module")
-def media():
-    m = evaluate.media_dir()
-    if m is None:
-        pytest.skip("shared media not found (../shared/media or $WATERDROP_MEDIA)")
-    return m
-
-
-@pytest.fixture(scope="module")
 def results(media):
     # two processes: the tracker runs on one core, so the clips take half the time on two
     return {r.name: r for r in evaluate.evaluate(media, workers=min(2, os.cpu_count() or 1))}
