@@ -1,8 +1,9 @@
 """`waterdrop render SOURCE --scene S --out FILE.mp4`: offline render of a recording or video.
 
 Every source frame becomes one output frame at the source's rate (a fixed slow-motion factor,
-1 unless --slow-motion says otherwise), so the same input gives the same video. A progress bar
-goes to stderr. A source that turns out truncated or malformed half way leaves no output file.
+1 unless --slow-motion says otherwise), so the same input gives the same video. Progress goes to
+stderr: a bar on a terminal, a line every few seconds elsewhere. A source that turns out
+truncated or malformed half way leaves no output file.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from pathlib import Path
 
 from app import scene as scenes
 from app import sinks, wiring
-from app.cmd_run import _Fmt, _positive_int, add_common, pacer_for, use_thread
+from app.cmd_run import _Fmt, _positive_int, add_common, pacer_for, run_loop, use_thread
 from app.errors import UserError
 
 
@@ -47,30 +48,39 @@ def frame_count(spec: str) -> int | None:
 
 
 class Progress:
-    def __init__(self, total: int | None, stream=sys.stderr) -> None:
-        self.total, self.stream = total, stream
+    """A progress bar redrawn in place on a terminal; elsewhere (a log file, a pipe, CI) a plain
+    line every `every` seconds, so logs hold no carriage-return frames."""
+
+    def __init__(self, total: int | None, stream=None, *, every: float = 5.0,
+                 tty: bool | None = None) -> None:
+        self.total = total
+        self.stream = stream if stream is not None else sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)()) if tty is None else tty
+        self.every = 0.2 if self.tty else every
         self.t0 = time.perf_counter()
-        self._last = -1.0
+        self._last = self.t0 if not self.tty else -1.0
+        self._drawn = False
 
     def __call__(self, done: int) -> None:
         now = time.perf_counter()
-        if now - self._last < 0.2 and done != self.total:
+        if now - self._last < self.every and not (self.tty and done == self.total):
             return
         self._last = now
         rate = done / max(now - self.t0, 1e-9)
-        if self.total:
-            frac = min(done / self.total, 1.0)
-            bar = "#" * int(frac * 30)
-            eta = (self.total - done) / rate if rate > 0 else 0.0
-            msg = f"\rrender [{bar:<30}] {done}/{self.total} frames  {rate:4.1f} fps  eta {eta:4.0f} s"
+        of = f"{done}/{self.total}" if self.total else f"{done}"
+        eta = f"  eta {(self.total - done) / rate:4.0f} s" if self.total and rate > 0 else ""
+        if not self.tty:
+            self.stream.write(f"render: {of} frames, {rate:.1f} fps{eta}\n")
         else:
-            msg = f"\rrender {done} frames  {rate:4.1f} fps"
-        self.stream.write(msg)
+            bar = f"[{'#' * int(min(done / self.total, 1.0) * 30):<30}] " if self.total else ""
+            self.stream.write(f"\rrender {bar}{of} frames  {rate:4.1f} fps{eta}")
+            self._drawn = True
         self.stream.flush()
 
     def end(self) -> None:
-        self.stream.write("\n")
-        self.stream.flush()
+        if self._drawn:
+            self.stream.write("\n")
+            self.stream.flush()
 
 
 class _Deferred:
@@ -100,32 +110,18 @@ def _run(args) -> int:
     tracker = wiring.make_tracker(sc.kiosk.hands) if wiring.needs_tracker(args.source) else None
     parts = wiring.build_parts(sc, size=args.size)
     from app.feed import Feed
-    from app.loop import ContainerDrive, Kiosk
 
     feed = Feed(lambda: src, tracker=tracker, live=False, threaded=use_thread(args))
     video = sinks.VideoSink(args.out, feed.fps, force=args.force)
     progress = Progress(total)
-    hud = None if (args.no_hud or not sc.kiosk.hud) else wiring.hud_function()
-    kiosk = Kiosk(fluid=parts.fluid, feed=feed, make_interaction=wiring.interaction_factory(sc),
-                  pacer=pacer_for(sc, args, False, feed.fps), renderer=parts.renderer,
-                  sink=_Deferred(video), hud=hud, hint=sc.kiosk.hint, keep_records=args.json,
-                  on_frame=progress, accepted_density_error=sc.accepted_density_error,
-                  drive=ContainerDrive(sc.kiosk.container_max_speed, sc.kiosk.container_max_accel))
-    try:
-        summary = kiosk.run(args.frames)
-        progress.end()
-        if expected and not args.frames and summary.frames < expected - 1:
-            raise UserError(f"{args.source}: ended after {summary.frames} of {expected} frames "
-                            "(truncated or corrupt); nothing written")
-    except (ValueError, OSError) as e:
+    kiosk = wiring.build_kiosk(sc, parts, feed, pacer_for(sc, args, False, feed.fps), sink=_Deferred(video),
+                               hud=not args.no_hud, keep_records=args.json, on_frame=progress)
+    summary = run_loop(kiosk, video, tracker, args.frames)
+    progress.end()
+    if expected and not args.frames and summary.frames < expected - 1:
         video.abort()
-        raise UserError(str(e)) from None
-    except BaseException:
-        video.abort()
-        raise
-    finally:
-        if tracker is not None:
-            tracker.close()
+        raise UserError(f"{args.source}: ended after {summary.frames} of {expected} frames "
+                        "(truncated or corrupt); nothing written")
     video.close()
     if args.json:
         out = summary.as_dict()

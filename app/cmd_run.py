@@ -130,6 +130,32 @@ def pacer_for(sc, args, live: bool, fps: float):
 
 def _run(args) -> int:
     setup_log_file(args.log)
+    window = _check_outputs(args)
+    scenes.load(args.scene)  # a bad scene fails before anything starts
+    spec, wait = camera_plan(args.source, window=window, fullscreen=args.fullscreen)
+    first = None if wait else wiring.open_source(spec, check=True)
+    live = wait or bool(getattr(first, "is_live", False))
+    if args.realtime and live:
+        raise UserError("--realtime is for file sources; a camera is real time already")
+    sc = wiring.pick_scene(args.scene, exact=args.exact_scene)
+    tracker = wiring.make_tracker(sc.kiosk.hands) if wiring.needs_tracker(spec) else None
+    parts = wiring.build_parts(sc, size=args.size)
+    feed = _feed(args, sc, spec, first, tracker, live=live, wait=wait)
+    sink, present = _sinks(args, window, feed.fps)
+    pacer = pacer_for(sc, args, live, feed.fps)
+    kiosk = wiring.build_kiosk(sc, parts, feed, pacer, sink=sink, hud=not args.no_hud,
+                               keep_records=args.json, present_size=present,
+                               pace_wall=window and not live and not args.realtime)
+    log.info("running scene %s on %s (%s, %.0f fps), slow motion %s", sc.name, spec,
+             "live" if live else ("realtime" if args.realtime else "file"), feed.fps,
+             "auto" if pacer.fixed is None else f"x{pacer.fixed:g}")
+    summary = run_loop(kiosk, sink, tracker, args.frames)
+    _report(args, summary, sc, spec, parts)
+    return 0
+
+
+def _check_outputs(args) -> bool:
+    """Whether a window shows; every output problem fails here, before anything starts."""
     window = True if args.fullscreen else args.window
     if window is None:
         window = sinks.has_display() and not args.out
@@ -141,61 +167,60 @@ def _run(args) -> int:
         sinks.check_output_path(args.out, force=args.force)
     if args.save_state:
         sinks.check_output_path(args.save_state, force=True, suffixes=(".npz",))
-    scenes.load(args.scene)  # a bad scene fails before anything starts
-    spec = wiring.resolve_source(args.source)
-    src = wiring.open_source(spec, check=True)
-    live = bool(getattr(src, "is_live", False))
-    if args.realtime and live:
-        raise UserError("--realtime is for file sources; a camera is real time already")
-    sc = wiring.pick_scene(args.scene, exact=args.exact_scene)
-    tracker = wiring.make_tracker(sc.kiosk.hands) if wiring.needs_tracker(spec) else None
-    parts = wiring.build_parts(sc, size=args.size)
-    k = sc.kiosk
+    return window
+
+
+def camera_plan(source: str, *, window: bool, fullscreen: bool) -> tuple[str, bool]:
+    """(source spec, wait for the camera?). A kiosk waits for its camera: `auto` with a window, and
+    a named camera under --fullscreen, play attract mode until it opens. Elsewhere `auto` takes the
+    camera when one opens now, else the bundled visit (once), and a named camera must open."""
+    if source == "auto":
+        return ("webcam:0", True) if window else (wiring.resolve_source("auto"), False)
+    wiring.camera_index(source)  # a malformed camera spec is an error even in the kiosk
+    return source, fullscreen and source.startswith("webcam:")
+
+
+def _feed(args, sc, spec: str, first, tracker, *, live: bool, wait: bool):
     from app.feed import Feed, RealtimeSource
 
-    first = [src]
+    k = sc.kiosk
+    pending = [] if first is None else [RealtimeSource(first) if args.realtime else first]
 
     def reopen():
-        if first:
-            return first.pop()
+        if pending:
+            return pending.pop()
         s = wiring.open_source(spec)
         return RealtimeSource(s) if args.realtime else s
 
-    if args.realtime:
-        first[0] = RealtimeSource(src)
-    attract = None
-    if live and k.attract_recording is not None:
-        if k.attract_recording.is_file():
-            attract = lambda: wiring.open_source(str(k.attract_recording))  # noqa: E731
-        else:
-            log.warning("attract recording %s missing; attract mode off", k.attract_recording)
-    feed = Feed(reopen, tracker=tracker, live=live, retry=k.camera_retry, open_attract=attract,
+    return Feed(reopen, tracker=tracker, live=live, retry=k.camera_retry, poll=k.camera_poll,
+                wait_for_camera=wait, open_attract=_attract_opener(sc) if live else None,
                 attract_after=k.attract_after, threaded=use_thread(args))
-    pacer = pacer_for(sc, args, live, feed.fps)
+
+
+def _attract_opener(sc):
+    rec = sc.kiosk.attract_recording or wiring.bundled_recording()
+    if rec is None or not rec.is_file():
+        log.warning("attract recording %s missing; attract mode off", rec)
+        return None
+    return lambda: wiring.open_source(str(rec))
+
+
+def _sinks(args, window: bool, fps: float):
     outs = []
     if args.out:
-        outs.append(sinks.VideoSink(args.out, feed.fps, force=args.force))
+        outs.append(sinks.VideoSink(args.out, fps, force=args.force))
     present = None
     if window:
         win = sinks.WindowSink(args.window_size, fullscreen=args.fullscreen)
         outs.append(win)
         present = win.size
-    sink = sinks.TeeSink(outs)
-    from app.loop import ContainerDrive, Kiosk
-    from sim import backend as sim_backend
+    return sinks.TeeSink(outs), present
 
-    hud = None if (args.no_hud or not k.hud) else wiring.hud_function()
-    kiosk = Kiosk(fluid=parts.fluid, feed=feed, make_interaction=wiring.interaction_factory(sc),
-                  pacer=pacer, renderer=parts.renderer, sink=sink, hud=hud, hint=k.hint,
-                  pace_wall=window and not live and not args.realtime, present_size=present,
-                  keep_records=args.json,
-                  accepted_density_error=sc.accepted_density_error,
-                  drive=ContainerDrive(sc.kiosk.container_max_speed, sc.kiosk.container_max_accel))
-    log.info("running scene %s on %s (%s, %.0f fps), slow motion %s", sc.name, spec,
-             "live" if live else ("realtime" if args.realtime else "file"), feed.fps,
-             "auto" if pacer.fixed is None else f"x{pacer.fixed:g}")
+
+def run_loop(kiosk, sink, tracker, frames: int | None):
+    """Runs the loop; a source that breaks half way is one error line and no half-written output."""
     try:
-        summary = kiosk.run(args.frames)
+        return kiosk.run(frames)
     except (ValueError, OSError) as e:  # a recording or video that breaks mid-way
         sink.abort()
         raise UserError(str(e)) from None
@@ -205,15 +230,18 @@ def _run(args) -> int:
     finally:
         if tracker is not None:
             tracker.close()
+
+
+def _report(args, summary, sc, spec: str, parts) -> None:
+    from sim import backend as sim_backend
+
     out = summary.as_dict()
-    out.update(scene=sc.name, source=spec, particles=parts.fluid.n,
-               backend=sim_backend.backend(),
+    out.update(scene=sc.name, source=spec, particles=parts.fluid.n, backend=sim_backend.backend(),
                startup_to_first_frame_s=summary.first_frame_age_s,
-               build_s={k2: round(v, 3) for k2, v in parts.build_s.items()})
+               build_s={k: round(v, 3) for k, v in parts.build_s.items()})
     if args.save_state:
         save_state(parts.fluid.state(), args.save_state)
-    st = parts.fluid.stats()
-    out["density_error_max"] = st.get("density_error_max")
+    out["density_error_max"] = parts.fluid.stats().get("density_error_max")
     out["accepted_density_error"] = sc.accepted_density_error
     log.info("done: %d frames in %.1f s (%.1f fps), slow motion mean x%s, dropped %d, resets %d",
              summary.frames, summary.wall_s, summary.fps, out["slow_motion_mean"], summary.dropped,
@@ -225,7 +253,6 @@ def _run(args) -> int:
                              for r in summary.records for g in r.events]
         json.dump(out, sys.stdout)
         sys.stdout.write("\n")
-    return 0
 
 
 def save_state(state, path: str) -> None:

@@ -24,6 +24,7 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 
+from app.pacing import DueClock, Ticker
 from gestures.types import Frame
 
 log = logging.getLogger("waterdrop.feed")
@@ -40,7 +41,6 @@ class FeedFrame:
     restart: bool = False  # the interaction should start afresh (visitor arrived, demo restarted)
     track_ms: float = 0.0
     skipped: list = field(default_factory=list)  # (t, hands) of camera frames dropped before this one
-    extra: dict = field(default_factory=dict)
 
 
 class _Opened:
@@ -133,7 +133,41 @@ class _CameraReader(_Opened):
         self._thread.join(timeout=2.0)
 
 
+class _Attract:
+    """Plays the hands of a landmark recording on the loop's clock, looped."""
+
+    def __init__(self, open_attract: Callable[[], object], now: float) -> None:
+        self._open = open_attract
+        self._it = _Opened(open_attract())
+        self._t0 = now
+        self._hands: list = []
+
+    def hands(self, now: float) -> tuple[list, bool]:
+        """The hands due at `now`, and whether the recording started over (a fresh demo)."""
+        elapsed = now - self._t0
+        while True:
+            try:
+                rec = self._it.next()
+            except StopIteration:
+                self._it.close()
+                self._it = _Opened(self._open())
+                self._t0 = now
+                return self._hands, True
+            self._hands = list(rec.hands or [])
+            if rec.t >= elapsed:  # take every recorded frame that is due
+                return self._hands, False
+
+    def close(self) -> None:
+        self._it.close()
+
+
 class Feed:
+    """The loop's frames; see the module docstring.
+
+    wait_for_camera: the first open may fail (a kiosk that boots before its camera): the feed
+    then starts as a camera that is not there yet, looks for it every `poll` seconds and plays
+    attract mode meanwhile. Without it, the first open must work (a failure is bad input)."""
+
     def __init__(
         self,
         open_source: Callable[[], object],
@@ -142,6 +176,8 @@ class Feed:
         live: bool | None = None,
         fps: float | None = None,
         retry: float = 1.0,
+        poll: float = 3.0,
+        wait_for_camera: bool = False,
         open_attract: Callable[[], object] | None = None,
         attract_after: float = 20.0,
         threaded: bool = True,
@@ -153,32 +189,44 @@ class Feed:
     ) -> None:
         self._open_source = open_source
         self._tracker = tracker
-        self._clock, self._sleep = clock, sleep
-        self._retry = retry
+        self._clock = clock
+        self._retry, self._poll = retry, poll
         self._open_attract = open_attract
         self._attract_after = attract_after
-        src = open_source()  # the first open must work: a failure here is bad input
-        self.live = bool(getattr(src, "is_live", False)) if live is None else live
+        src = self._first_open(wait_for_camera)
+        self.live = True if src is None else (bool(getattr(src, "is_live", False)) if live is None else live)
         # A camera gets its own reader thread (never blocks the loop); files are read in order.
         self._camera_thread = camera_thread and self.live
         self._track_in_camera = track_every_frame and self._camera_thread and tracker is not None
         self._stall_after = stall_after
-        self._main: _Opened | None = self._wrap(src)
         self.fps = float(fps or getattr(src, "fps", 0) or 30.0)
-        self.size = getattr(src, "size", None)
+        self._ticker = Ticker(self.fps, clock, sleep)
         self.lost_since: float | None = None
         self.reconnects = 0
         self._next_retry = 0.0
-        self._lost_tick = 0.0
+        self._notice = ""
         self._synthetic = 0
         self._last_hand = clock()
-        self._attract: _Opened | None = None
-        self._attract_t0 = 0.0
-        self._attract_hands: list = []
+        self._attract: _Attract | None = None
         self._ended = False
         self._pool = ThreadPoolExecutor(1, thread_name_prefix="track") if threaded else None
         self._last_frame_at = clock()
         self._pending: Future | None = None
+        self._main: _Opened | None = None
+        if src is not None:
+            self._main = self._wrap(src)
+        else:
+            self._missing("camera not found - retrying", self._poll)
+
+    def _first_open(self, wait: bool):
+        if not wait:
+            return self._open_source()
+        try:
+            return self._open_source()
+        except Exception as e:  # noqa: BLE001 - no camera yet: the kiosk waits for one
+            log.warning("no camera (%s); attract mode until one appears, looking every %.0f s",
+                        e, self._poll)
+            return None
 
     # --- the public side ---------------------------------------------------------------------
 
@@ -190,10 +238,6 @@ class Feed:
         ff = self._pending.result()
         self._pending = self._pool.submit(self._produce) if ff is not None else None
         return ff
-
-    @property
-    def in_attract(self) -> bool:
-        return self._attract is not None
 
     def close(self) -> None:
         if self._pending is not None:
@@ -228,36 +272,39 @@ class Feed:
         return ff
 
     def _read_main(self) -> FeedFrame | None:
-        if self._main is not None:
-            try:
-                frame = self._main.next(timeout=max(2.5 / self.fps, 0.1))
-                if frame is None:  # the camera is late: keep the scene going meanwhile
-                    return self._stalled_frame()
-            except StopIteration:
-                if not self.live:
-                    return None
-                self._lose("camera stream ended")
-            except Exception as e:  # noqa: BLE001 - a live camera failing must not stop the kiosk
-                if not self.live:
-                    raise
-                self._lose(f"{type(e).__name__}: {e}")
-            else:
-                self._last_frame_at = self._clock()
-                ff = self._observe(frame)
-                if isinstance(self._main, _CameraReader):
-                    ff.skipped = self._main.skipped
-                    ff.track_ms = ff.track_ms or self._main.track_ms
-                return ff
-        return self._lost_frame()
+        if self._main is None:
+            return self._missing_frame()
+        try:
+            frame = self._main.next(timeout=max(2.5 / self.fps, 0.1))
+        except StopIteration:
+            if not self.live:
+                return None
+            self._lose("camera stream ended")
+            return self._missing_frame()
+        except Exception as e:  # noqa: BLE001 - a live camera failing must not stop the kiosk
+            if not self.live:
+                raise
+            self._lose(f"{type(e).__name__}: {e}")
+            return self._missing_frame()
+        if frame is None:  # the camera is late: keep the scene going meanwhile
+            return self._stalled_frame()
+        self._last_frame_at = self._clock()
+        ff = self._observe(frame)
+        if isinstance(self._main, _CameraReader):
+            ff.skipped = self._main.skipped
+            ff.track_ms = ff.track_ms or self._main.track_ms
+        return ff
 
     def _stalled_frame(self) -> FeedFrame:
         now = self._clock()
         if now - self._last_frame_at > self._stall_after:
             self._lose(f"no frame for {now - self._last_frame_at:.1f} s")
-            return self._lost_frame()
+            return self._missing_frame()
+        return self._empty_frame(now, "camera not responding")
+
+    def _empty_frame(self, now: float, notice: str) -> FeedFrame:
         self._synthetic += 1
-        return FeedFrame(t=now, index=-self._synthetic, image=None, hands=[],
-                         notice="camera not responding")
+        return FeedFrame(t=now, index=-self._synthetic, image=None, hands=[], notice=notice)
 
     def _observe(self, frame) -> FeedFrame:
         hands = frame.hands
@@ -277,20 +324,20 @@ class Feed:
         if self._main is not None:
             self._main.close()
         self._main = None
+        self._missing("camera lost - reconnecting", self._retry)
+
+    def _missing(self, notice: str, every: float) -> None:
         now = self._clock()
         self.lost_since = now
-        self._next_retry = now + self._retry
-        self._lost_tick = now
+        self._notice, self._retry_every = notice, every
+        self._next_retry = now + every
+        self._ticker.restart()
 
-    def _lost_frame(self) -> FeedFrame:
-        # Pace the empty frames at the nominal rate; nothing else blocks while the camera is gone.
-        self._lost_tick += 1.0 / self.fps
-        wait = self._lost_tick - self._clock()
-        if wait > 0:
-            self._sleep(wait)
-        now = self._clock()
+    def _missing_frame(self) -> FeedFrame:
+        # Empty frames at the nominal rate while no camera delivers; nothing else blocks.
+        now = self._ticker.wait()
         if now >= self._next_retry:
-            self._next_retry = now + self._retry
+            self._next_retry = now + self._retry_every
             try:
                 self._main = self._wrap(self._open_source())
             except Exception as e:  # noqa: BLE001
@@ -298,15 +345,10 @@ class Feed:
             else:
                 self._last_frame_at = now
                 self.reconnects += 1
-                gone = now - (self.lost_since or now)
-                log.info("camera back after %.1f s", gone)
+                log.info("camera found after %.1f s", now - (self.lost_since or now))
                 self.lost_since = None
-                ff = self._read_main()
-                if ff is not None:
-                    return ff
-        self._synthetic += 1
-        return FeedFrame(t=now, index=-self._synthetic, image=None, hands=[],
-                         notice="camera lost - reconnecting")
+                return self._read_main()
+        return self._empty_frame(now, self._notice)
 
     def _attract_step(self, ff: FeedFrame) -> None:
         now = self._clock()
@@ -318,82 +360,71 @@ class Feed:
                 self._attract = None
                 ff.restart = True
             return
-        if self._attract is None:
-            if self._open_attract is None or now - self._last_hand < self._attract_after:
-                return
-            try:
-                self._attract = _Opened(self._open_attract())
-            except Exception as e:  # noqa: BLE001 - a broken demo file must not stop the kiosk
-                log.error("attract recording unusable (%s); attract mode off", e)
-                self._open_attract = None
-                return
-            log.info("no visitor for %.0f s; attract mode on", self._attract_after)
-            self._attract_t0 = now
-            self._attract_hands = []
-            ff.restart = True
-        # Play the recording on the loop's clock: take every recorded frame that is due.
-        elapsed = now - self._attract_t0
-        while True:
-            try:
-                rec = next(self._attract.it)
-            except StopIteration:
-                self._attract.close()
-                self._attract = _Opened(self._open_attract())
-                self._attract_t0 = now
-                ff.restart = True
-                break
-            self._attract_hands = list(rec.hands or [])
-            if rec.t >= elapsed:
-                break
-        ff.hands = self._attract_hands
+        started = self._attract is None
+        if started and not self._start_attract(now):
+            return
+        try:
+            ff.hands, looped = self._attract.hands(now)
+            ff.restart = started or looped
+        except Exception as e:  # noqa: BLE001 - a demo file broken half way must not stop the kiosk
+            log.error("attract recording unusable (%s); attract mode off", e)
+            self._attract.close()
+            self._attract, self._open_attract = None, None
+            return
         ff.attract = True
+
+    def _start_attract(self, now: float) -> bool:
+        """Attract mode starts after a quiet spell, or at once while there is no camera."""
+        quiet = now - self._last_hand >= self._attract_after
+        if self._open_attract is None or not (quiet or self._main is None):
+            return False
+        try:
+            self._attract = _Attract(self._open_attract, now)
+        except Exception as e:  # noqa: BLE001 - a broken demo file must not stop the kiosk
+            log.error("attract recording unusable (%s); attract mode off", e)
+            self._open_attract = None
+            return False
+        log.info("%s; attract mode on", "no camera" if self._main is None
+                 else f"no visitor for {self._attract_after:.0f} s")
+        return True
 
 
 class RealtimeSource:
     """A file source played like a camera: frame k is due k / fps seconds after the start on the
     wall clock; the consumer waits for it, and when it is late it gets the newest due frame (the
-    older ones are skipped, as a camera that keeps only its newest frame would). The frames are
-    decoded into memory first so that decoding speed does not count. For measuring the live loop
-    on recorded input; not deterministic."""
+    older ones are read and dropped, as a camera that keeps only its newest frame would).
+
+    Frames are read from disk as they are needed, one ahead at most, so a file of any length
+    plays in bounded memory; decoding the dropped frames costs the consumer's time, as a camera
+    driver's work would. For measuring the live loop on recorded input; not deterministic."""
 
     is_live = False
-    max_frames = 900  # 30 s at 30 fps
 
     def __init__(self, src, *, clock: Callable[[], float] = time.monotonic,
                  sleep: Callable[[float], None] = time.sleep) -> None:
+        self._src = src
         self.fps = float(getattr(src, "fps", 30.0) or 30.0)
         self.size = getattr(src, "size", None)
         self._clock, self._sleep = clock, sleep
         self.skipped = 0
-        self.frames = []
-        try:
-            for f in src:
-                self.frames.append(f)
-                if len(self.frames) > self.max_frames:
-                    raise ValueError(f"--realtime plays at most {self.max_frames} frames; "
-                                     "this source is longer")
-        finally:
-            src.close()
 
     def __iter__(self):
-        frames = self.frames
-        if not frames:
-            return
-        t0 = frames[0].t
-        start = self._clock()
-        i = 0
-        while i < len(frames):
-            now = self._clock()
-            k = i
-            while k + 1 < len(frames) and start + (frames[k + 1].t - t0) <= now:
-                k += 1
-            self.skipped += k - i
-            i = k
-            due = start + (frames[i].t - t0)
-            if due > now:
-                self._sleep(due - now)
-            yield frames[i]
-            i += 1
+        it = iter(self._src)
+        pending = next(it, None)
+        due = DueClock(self._clock, self._sleep)
+        if pending is not None:
+            due.due(pending.t)  # the first frame is due now
+        while pending is not None:
+            frame, pending = pending, None
+            for nxt in it:  # catch up: while the following frame is due already, drop this one
+                if due.overdue(nxt.t):
+                    frame = nxt
+                    self.skipped += 1
+                else:
+                    pending = nxt
+                    break
+            due.wait(frame.t)
+            yield frame
 
     def close(self) -> None:
-        pass
+        self._src.close()

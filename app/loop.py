@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from app.pacing import Pacer
+from app.pacing import DueClock, Pacer
 
 log = logging.getLogger("waterdrop.loop")
 
@@ -129,6 +129,10 @@ class ContainerDrive:
         return tuple(float(v) for v in self.pos)
 
 
+def _gestures(out) -> list[str]:
+    return [getattr(e, "gesture", str(e)) for e in (getattr(out, "events", None) or [])]
+
+
 def process_age() -> float | None:
     """Seconds since this process started (Linux /proc), for start-up time reports."""
     import os
@@ -232,7 +236,7 @@ class Kiosk:
         self._state = "idle"
         self._t_loop = 0.0
         self._start: float | None = None
-        self._t_src0: float | None = None
+        self._due = DueClock(clock, sleep)
         self._last_log = 0.0
         self._fps_ema: float | None = None
         self._last_frame_end: float | None = None
@@ -247,15 +251,41 @@ class Kiosk:
     def step(self) -> bool:
         """One frame. False when the source ended or the window asked to quit."""
         clock = self._clock
-        if self._start is None:
-            self._start = clock()
         t0 = clock()
+        if self._start is None:
+            self._start = t0
         ff = self.feed.next()
         t_fed = clock()
         if ff is None:
             return False
         interval = self.pacer.interval(ff.t)
         self._t_loop += interval
+        out, events = self._interact(ff)
+        sim_dt = self.pacer.sim_interval(interval)
+        control = self._control(out, sim_dt)
+        ts = clock()
+        state = self._simulate(sim_dt, control, ff.t)
+        sim_wall = clock() - ts
+        tr = clock()
+        img = self._picture(state, ff, out)
+        render_wall = clock() - tr
+        tw = clock()
+        if self.pace_wall:
+            self._due.wait(ff.t)
+        waited = clock() - tw
+        quit_asked = self._present(img)
+        t_end = clock()
+        # time blocked on the feed or waiting for the frame's due time is not the loop's cost
+        self.pacer.observe(sim_wall, sim_dt, (t_end - t_fed) - waited)
+        self._account(ff, state, events, {
+            "feed_wait": (t_fed - t0) * 1e3, "track": ff.track_ms, "sim": sim_wall * 1e3,
+            "render": render_wall * 1e3, "frame": (t_end - t0) * 1e3}, t_end)
+        return not quit_asked
+
+    # --- the steps of one frame ---------------------------------------------------------------
+
+    def _interact(self, ff) -> tuple[object, list[str]]:
+        """The frame's hands through the state machine; returns its output and the gesture names."""
         if ff.restart:
             self.interaction = self._make_interaction()
         events: list[str] = []
@@ -265,69 +295,65 @@ class Kiosk:
             for t_h, hands_h in ff.skipped:
                 lag = ff.t - t_h
                 if 0.0 < lag < self.pacer.max_gap:
-                    early = self.interaction.update(self._t_loop - lag, hands_h)
-                    events += [getattr(e, "gesture", str(e)) for e in (getattr(early, "events", None) or [])]
+                    events += _gestures(self.interaction.update(self._t_loop - lag, hands_h))
         out = self.interaction.update(self._t_loop, ff.hands)
         self._state = getattr(out, "state", "idle")
-        events += [getattr(e, "gesture", str(e)) for e in (getattr(out, "events", None) or [])]
+        events += _gestures(out)
         if events:
             self.last_gesture = events[-1]
             log.info("t=%.2f frame %d: %s -> %s", ff.t, ff.index, ", ".join(events), self._state)
+        return out, events
+
+    def _control(self, out, sim_dt: float):
+        """The sim.Control of this frame; the container drive ramps the target's motion."""
         control = to_sim_control(getattr(out, "control", None), use_force=self._use_force,
                                  move_container=self._move_container, bounds=self._bounds)
-        sim_dt = self.pacer.sim_interval(interval)
         if self.drive is not None and self._move_container:
             if self._here is None:
                 self._here = (self.fluid.state().container or {}).get("position", (0.0, 0.0, 0.0))
             control.container_position = self.drive.step(control.container_position, self._here, sim_dt)
-        ts = clock()
+        return control
+
+    def _simulate(self, sim_dt: float, control, t: float):
+        """Advance the fluid; a SimError resets the scene and the loop goes on."""
+        import sim
+
         try:
             self.fluid.advance(sim_dt, control)
-        except Exception as e:  # sim.SimError and Taichi errors alike: reset, go on
-            import sim
-
-            if not isinstance(e, sim.SimError):
-                raise
+        except sim.SimError as e:
             self.summary.resets += 1
-            log.error("simulation failed at t=%.2f (%s); scene reset", ff.t, e)
+            log.error("simulation failed at t=%.2f (%s); scene reset", t, e)
             self.reset_scene()
-        sim_wall = clock() - ts
         state = self.fluid.state()
         self._here = (state.container or {}).get("position")
-        img = None
-        tr = clock()
-        if self.renderer is not None:
-            img = self.renderer.frame(state.positions, state.container)
-            if self.present_size is not None:
-                from app.sinks import fit
+        return state
 
-                img = fit(img, self.present_size)
-            if self.show_hud and self.hud is not None:
-                img = self.hud(img, self._hud_lines(ff), self._skeleton(out), self.hint)
-        render_wall = clock() - tr
-        waited = 0.0
-        if self.pace_wall:
-            tw = clock()
-            self._wait_until_due(ff.t)
-            waited = clock() - tw
+    def _picture(self, state, ff, out):
+        if self.renderer is None:
+            return None
+        img = self.renderer.frame(state.positions, state.container)
+        if self.present_size is not None:
+            from app.sinks import fit
+
+            img = fit(img, self.present_size)
+        if self.show_hud and self.hud is not None:
+            img = self.hud(img, self._hud_lines(ff), self._skeleton(out), self.hint)
+        return img
+
+    def _present(self, img) -> bool:
+        """Hand the picture to the sink and act on its keys; True when it asked to quit."""
         quit_asked = False
-        if self.sink is not None and img is not None:
-            for cmd in self.sink.write(img) or ():
-                if cmd == "quit":
-                    quit_asked = True
-                elif cmd == "reset":
-                    log.info("scene reset (key)")
-                    self.reset_scene()
-                elif cmd == "hud":
-                    self.show_hud = not self.show_hud
-        t_end = clock()
-        # time blocked on the feed or waiting for the frame's due time is not the loop's cost
-        work = (t_end - t0) - (t_fed - t0) - waited
-        self.pacer.observe(sim_wall, sim_dt, work)
-        self._account(ff, state, events, {
-            "feed_wait": (t_fed - t0) * 1e3, "track": ff.track_ms, "sim": sim_wall * 1e3,
-            "render": render_wall * 1e3, "frame": (t_end - t0) * 1e3}, t_end)
-        return not quit_asked
+        if self.sink is None or img is None:
+            return quit_asked
+        for cmd in self.sink.write(img) or ():
+            if cmd == "quit":
+                quit_asked = True
+            elif cmd == "reset":
+                log.info("scene reset (key)")
+                self.reset_scene()
+            elif cmd == "hud":
+                self.show_hud = not self.show_hud
+        return quit_asked
 
     def run(self, frames: int | None = None) -> Summary:
         try:
@@ -354,16 +380,6 @@ class Kiosk:
         self.feed.close()
         if self.sink is not None:
             self.sink.close()
-
-    def _wait_until_due(self, t_src: float) -> None:
-        now = self._clock()
-        if self._t_src0 is None:
-            self._t_src0 = t_src
-            self._wall0 = now
-            return
-        due = self._wall0 + (t_src - self._t_src0)
-        if due > now:
-            self._sleep(due - now)
 
     def _account(self, ff, state, events, ms, t_end) -> None:
         s = self.summary

@@ -1,7 +1,8 @@
 """Frame pacing: frame intervals from source timestamps, and the slow-motion factor.
 
-Pure Python, no clock of its own: the loop hands in timestamps and measured costs, so the
-arithmetic is testable and a file source replays the same way every time.
+Pure Python. The Pacer has no clock of its own: the loop hands in timestamps and measured costs,
+so the arithmetic is testable and a file source replays the same way every time. The waits
+(`DueClock`, `Ticker`) take the clock and sleep they are given, so tests run on a manual clock.
 
 - The frame interval is the difference of the source's timestamps (never the wall clock).
   A first frame, a timestamp that goes backwards (a camera reopened) or a gap longer than
@@ -17,6 +18,8 @@ arithmetic is testable and a file source replays the same way every time.
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 
@@ -87,3 +90,55 @@ class Pacer:
     @property
     def measured(self) -> dict:
         return {"sim_wall_per_sim_s": self._rate, "other_wall_s": self._other}
+
+
+class DueClock:
+    """Maps source times onto the wall clock: the first source time given is "now", and a later
+    source time t is due (t - t_first) wall seconds after it."""
+
+    def __init__(self, clock: Callable[[], float] = time.monotonic,
+                 sleep: Callable[[float], None] = time.sleep) -> None:
+        self._clock, self._sleep = clock, sleep
+        self._t0: float | None = None
+        self._wall0 = 0.0
+
+    def due(self, t_src: float) -> float:
+        """The wall time at which source time t_src is due (the first call anchors the mapping)."""
+        if self._t0 is None:
+            self._t0, self._wall0 = t_src, self._clock()
+        return self._wall0 + (t_src - self._t0)
+
+    def overdue(self, t_src: float) -> bool:
+        return self.due(t_src) <= self._clock()
+
+    def wait(self, t_src: float) -> float:
+        """Sleep until t_src is due; returns the seconds slept."""
+        left = self.due(t_src) - self._clock()
+        if left > 0:
+            self._sleep(left)
+            return left
+        return 0.0
+
+
+class Ticker:
+    """Ticks at a fixed rate on the wall clock (frames made while no camera delivers any).
+    A tick that is more than one period late starts the count afresh instead of bursting."""
+
+    def __init__(self, fps: float, clock: Callable[[], float] = time.monotonic,
+                 sleep: Callable[[float], None] = time.sleep) -> None:
+        self.period = 1.0 / fps
+        self._clock, self._sleep = clock, sleep
+        self._next = clock()
+
+    def restart(self) -> None:
+        self._next = self._clock()
+
+    def wait(self) -> float:
+        """Sleep until the next tick; returns the time then."""
+        self._next += self.period
+        now = self._clock()
+        if self._next > now:
+            self._sleep(self._next - now)
+        elif now - self._next > self.period:
+            self._next = now
+        return self._clock()

@@ -31,8 +31,8 @@ DEFAULT_SCENE = "kiosk"
 TOP_TABLES = {"scene", "physics", "fluid", "container", "world", "render", "camera", "environment",
               "gestures", "kiosk"}
 SCENE_KEYS = {"name", "description", "accepted_density_error", "cpu_variant", "extends"}
-KIOSK_KEYS = {"attract_recording", "attract_after", "camera_retry", "slow_motion", "min_slow_motion",
-              "hint", "hud", "container_max_speed", "container_max_accel", "hands"}
+KIOSK_KEYS = {"attract_recording", "attract_after", "camera_retry", "camera_poll", "slow_motion",
+              "min_slow_motion", "hint", "hud", "container_max_speed", "container_max_accel", "hands"}
 
 
 class SceneError(UserError):
@@ -44,6 +44,7 @@ class KioskConfig:
     attract_recording: Path | None = None  # landmark recording replayed when nobody is there
     attract_after: float = 20.0  # seconds without a hand before attract mode starts
     camera_retry: float = 1.0  # seconds between attempts to reopen a lost camera
+    camera_poll: float = 3.0  # seconds between looks for a camera that was not there at start
     slow_motion: float | None = None  # None = "auto" (measured); a number fixes the factor
     min_slow_motion: float = 0.1  # the automatic factor never goes below this
     hint: str = "wave to start, push to stop"
@@ -209,6 +210,8 @@ def _check_kiosk_table(path: Path, doc: dict, scene: Scene) -> None:
         k.attract_after = _num(path, "kiosk.attract_after", kt["attract_after"], 0.0)
     if "camera_retry" in kt:
         k.camera_retry = _num(path, "kiosk.camera_retry", kt["camera_retry"], 0.05)
+    if "camera_poll" in kt:
+        k.camera_poll = _num(path, "kiosk.camera_poll", kt["camera_poll"], 0.05)
     sm = kt.get("slow_motion", "auto")
     k.slow_motion = None if sm == "auto" else _num(path, "kiosk.slow_motion", sm, 0.01, 1.0)
     if "min_slow_motion" in kt:

@@ -1,5 +1,5 @@
 """Builds the parts a run needs from a scene and the command line: source, tracker, fluid,
-renderer, interaction. Shared by `run` and `render`.
+renderer, interaction, and the kiosk loop itself. Shared by `run`, `render` and `soak`.
 
 Order matters for bad input: everything cheap is checked (scene, source, output path) before
 Taichi starts or a kernel compiles.
@@ -8,6 +8,7 @@ Taichi starts or a kernel compiles.
 from __future__ import annotations
 
 import logging
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,6 +42,11 @@ def open_source(spec: str, *, check: bool = False):
     """
     from gestures.sources import open_source as _open
 
+    idx = camera_index(spec)
+    if idx is not None and not camera_device_present(idx):
+        # Asking OpenCV for a camera that is not plugged in prints two warnings each time;
+        # the kiosk asks every few seconds, so look for the device file first.
+        raise UserError(f"cannot open camera {idx} (no /dev/video{idx}: none attached)")
     try:
         src = _open(spec)
     except (ValueError, OSError) as e:
@@ -52,6 +58,27 @@ def open_source(spec: str, *, check: bool = False):
             src.close()
             raise UserError(str(e) or f"cannot read source {spec}") from None
     return src
+
+
+def camera_index(spec: str) -> int | None:
+    """N for "webcam:N"; None for other sources; UserError for a malformed camera spec."""
+    if not spec.startswith("webcam:"):
+        return None
+    try:
+        idx = int(spec.split(":", 1)[1])
+    except ValueError:
+        raise UserError(f"bad camera spec {spec!r}: use webcam:N, e.g. webcam:0") from None
+    if idx < 0:
+        raise UserError(f"bad camera spec {spec!r}: N must be >= 0")
+    return idx
+
+
+def camera_device_present(index: int) -> bool:
+    """False only where Linux device files show that camera N is not there."""
+    dev = Path("/dev")
+    if not sys.platform.startswith("linux") or not dev.is_dir():
+        return True
+    return (dev / f"video{index}").exists()
 
 
 def check_file_source(spec: str) -> int:
@@ -168,11 +195,7 @@ def interaction_factory(sc):
 
 
 def hud_function():
-    try:
-        from render.hud import draw_hud
-    except ImportError:
-        log.warning("render.hud not available; using a plain text overlay")
-        draw_hud = plain_hud
+    from render.hud import draw_hud
 
     def hud(img, lines, skeleton, hint):
         return draw_hud(img, lines, skeleton=skeleton, hint=hint)
@@ -180,17 +203,15 @@ def hud_function():
     return hud
 
 
-def plain_hud(img, lines, skeleton=None, hint=None):
-    """Text lines top left, the hint at the bottom (cv2), used when render.hud is absent."""
-    import cv2
+def build_kiosk(sc, parts: Parts, feed, pacer, *, sink=None, hud: bool = True, keep_records: bool = False,
+                **loop_options):
+    """The kiosk loop of a scene, for `run`, `render` and `soak` alike: the scene's interaction,
+    HUD (unless `hud` is False or the scene turns it off), container drive and density limit.
+    loop_options go to app.loop.Kiosk as they are (pace_wall, present_size, on_frame)."""
+    from app.loop import ContainerDrive, Kiosk
 
-    img = img.copy()
-    scale = max(img.shape[0] / 720.0, 0.3)
-    for i, line in enumerate(lines):
-        y = int((22 + 22 * i) * scale * 1.4)
-        cv2.putText(img, line, (int(8 * scale), y), cv2.FONT_HERSHEY_SIMPLEX, 0.6 * scale * 1.4,
-                    (255, 255, 255), 1, cv2.LINE_AA)
-    if hint:
-        cv2.putText(img, hint, (int(8 * scale), img.shape[0] - int(12 * scale)), cv2.FONT_HERSHEY_SIMPLEX,
-                    0.6 * scale * 1.4, (255, 255, 200), 1, cv2.LINE_AA)
-    return img
+    k = sc.kiosk
+    return Kiosk(fluid=parts.fluid, feed=feed, make_interaction=interaction_factory(sc), pacer=pacer,
+                 renderer=parts.renderer, sink=sink, hud=hud_function() if (hud and k.hud) else None,
+                 hint=k.hint, keep_records=keep_records, accepted_density_error=sc.accepted_density_error,
+                 drive=ContainerDrive(k.container_max_speed, k.container_max_accel), **loop_options)

@@ -225,3 +225,81 @@ def test_a_camera_stalled_too_long_is_reopened():
     feed.close()
     assert tries["n"] == 2 and feed.reconnects == 1
     assert any(f.notice == "camera lost - reconnecting" for f in got)
+
+
+def test_no_camera_at_boot_plays_attract_then_takes_up_a_camera_and_hands_back_when_unplugged():
+    clock = Clock(100.0)
+    tries: list[float] = []
+
+    def plugged_in() -> bool:
+        return 111.0 <= clock() < 116.0  # plugged in 11 s after boot, pulled out again 5 s later
+
+    def open_camera():
+        tries.append(clock())
+        if not plugged_in():
+            raise OSError("cannot open camera 0")
+        # a visitor's hand from the camera's 60th frame; the cable goes after 150 frames
+        return Camera(clock, fail_after=150, hands=lambda i: [_hand(0.6)] if i >= 60 else [])
+
+    feed = Feed(open_camera, wait_for_camera=True, poll=3.0, retry=1.0, open_attract=lambda: Recording(30),
+                attract_after=20.0, threaded=False, camera_thread=False, clock=clock, sleep=clock.sleep)
+    frames = [feed.next() for _ in range(30 * 22)]
+    feed.close()
+    assert all(f is not None for f in frames)
+    # At boot: attract mode at once (no 20 s wait), with the notice, driven by the recording.
+    assert frames[0].attract and frames[0].hands and frames[0].notice == "camera not found - retrying"
+    # Looked for the camera every 3 s until it was there (boot, +3, +6, +9, +12).
+    found = next(i for i, t in enumerate(tries) if 111.0 <= t < 116.0)
+    assert np.allclose(np.diff(tries[:found + 1]), 3.0, atol=0.05)
+    cam = [i for i, f in enumerate(frames) if f.index >= 0]
+    assert cam and frames[cam[0]].t == pytest.approx(112.0, abs=0.25)
+    # The camera's frames drive attract until its visitor shows a hand, which ends attract mode.
+    visitor = next(i for i in cam if frames[i].hands and not frames[i].attract)
+    assert frames[visitor].restart and frames[visitor].index == 60
+    assert all(frames[i].attract for i in cam if frames[i].index < 60)
+    # Unplugged: back to attract mode at once, with the reconnect notice, retrying every second.
+    gone = next(i for i in range(cam[-1] + 1, len(frames)))
+    assert frames[gone].attract and frames[gone].restart
+    assert frames[gone].notice == "camera lost - reconnecting"
+    later = [t for t in tries if t > frames[cam[-1]].t]
+    assert len(later) >= 3 and np.allclose(np.diff(later), 1.0, atol=0.05)
+    assert feed.reconnects == 1
+
+
+def test_a_camera_that_must_open_still_fails_at_boot():
+    def open_camera():
+        raise OSError("cannot open camera 3")
+
+    with pytest.raises(OSError, match="camera 3"):
+        Feed(open_camera, threaded=False)
+
+
+def test_realtime_streams_a_long_file_without_holding_it():
+    class Endless:
+        """Frames made on demand: a 'file' far longer than memory could hold."""
+
+        fps = 30.0
+        made = 0
+
+        def __iter__(self):
+            i = 0
+            while True:
+                Endless.made += 1
+                yield Frame(index=i, t=i / 30, image=np.zeros((4, 4, 3), np.uint8), hands=None)
+                i += 1
+
+        def close(self) -> None:
+            pass
+
+    clock = Clock(0.0)
+    src = RealtimeSource(Endless(), clock=clock, sleep=clock.sleep)
+    it = iter(src)
+    got = []
+    for _ in range(3000):
+        f = next(it)
+        got.append(f.index)
+        clock.sleep(2 / 30)  # a loop at 15 fps: every other frame is dropped, as a camera's
+    # Read as played (one frame ahead at most), not preloaded.
+    assert Endless.made <= got[-1] + 2
+    assert got[-1] == pytest.approx(6000, abs=3) and src.skipped == pytest.approx(3000, abs=3)
+    assert all(b > a for a, b in zip(got, got[1:], strict=False))
