@@ -35,3 +35,35 @@ class CameraBasis:
         sx = float(v @ self.right) / (z * self.tan_half * width / height)
         sy = float(v @ self.up) / (z * self.tan_half)
         return (sx + 1.0) * 0.5 * width, (1.0 - sy) * 0.5 * height
+
+
+class Follow:
+    """A camera that keeps its direction and distance and glides after the water's centre, so
+    water that nothing holds in place (a drop in zero gravity) never leaves the picture. The
+    offset from the configured view moves a fraction `ease` of the way each frame, and stops
+    once the water is within `dead` (m) of the centre, so a drop at rest leaves the camera (and
+    the baked background) alone."""
+
+    def __init__(self, cam: CameraConfig, ease: float = 0.25, dead: float = 0.01) -> None:
+        self.cam = cam
+        self.ease = ease
+        self.dead = dead
+        self.offset: np.ndarray | None = None
+
+    def update(self, centre) -> CameraConfig | None:
+        """The moved camera for this frame, or None when it stays where it was."""
+        want = np.asarray(centre, np.float64) - np.asarray(self.cam.target, np.float64)
+        if self.offset is None:
+            self.offset = want
+        else:
+            gap = want - self.offset
+            if float(np.linalg.norm(gap)) < self.dead:
+                return None
+            self.offset = self.offset + self.ease * gap
+        return self.shifted(self.offset)
+
+    def shifted(self, offset) -> CameraConfig:
+        o = np.asarray(offset, np.float64)
+        return CameraConfig(position=tuple(float(v) for v in np.asarray(self.cam.position) + o),
+                            target=tuple(float(v) for v in np.asarray(self.cam.target) + o),
+                            fov=self.cam.fov, follow=self.cam.follow)

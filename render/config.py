@@ -13,10 +13,16 @@ dict. Each bad value raises RenderConfigError naming the key, e.g.
               internal reflection on the way out) | "single" (one refraction, no back surface);
               absorption = [r, g, b] Beer-Lambert coefficients in 1/m ([0, 0, 0] compiles it out);
               container = true | false (draw the glass/box; false compiles it out).
-[camera]      position, target (m, y up), fov (vertical, degrees).
-[environment] kind = "procedural" (sky gradient, clouds, sun, grass) | "cubemap" (files: six images
-              +x, -x, +y, -y, +z, -z) | "equirect" (file: one 2:1 image); sun_direction (procedural);
-              resolution (width of the baked map; the tracer samples a cube map of resolution / 4).
+[camera]      position, target (m, y up), fov (vertical, degrees); follow = "none" | "water" (the
+              camera keeps its direction and distance and glides after the water's centre, for
+              scenes where nothing holds the water in place).
+[environment] kind = "studio" (a checkered table top, a soft gradient backdrop, one bright softbox)
+              | "procedural" (sky gradient, clouds, sun, grass) | "cubemap" (files: six images
+              +x, -x, +y, -y, +z, -z) | "equirect" (file: one 2:1 image); sun_direction (towards
+              the sun or the softbox); resolution (width of the baked map; the tracer samples a
+              cube map of resolution / 4). Studio only: table_height (m, the table top's y),
+              tile (m, edge of one checker square), shadow (0..1, darkness of the contact shadow
+              under the water and the container).
 """
 
 from __future__ import annotations
@@ -26,7 +32,8 @@ import os
 from dataclasses import dataclass, field, replace
 
 REFRACTION_MODES = ("two_surface", "single")
-ENVIRONMENT_KINDS = ("procedural", "cubemap", "equirect")
+ENVIRONMENT_KINDS = ("studio", "procedural", "cubemap", "equirect")
+FOLLOW_MODES = ("none", "water")
 # Cube faces in the order the `environment.files` list gives them.
 CUBE_FACES = ("+x", "-x", "+y", "-y", "+z", "-z")
 
@@ -40,14 +47,22 @@ class CameraConfig:
     position: tuple[float, float, float] = (0.0, 0.12, 0.4)
     target: tuple[float, float, float] = (0.0, 0.06, 0.0)
     fov: float = 40.0  # vertical field of view, degrees
+    follow: str = "none"  # "water": glide after the water's centre
 
 
 @dataclass
 class EnvironmentConfig:
-    kind: str = "procedural"
-    sun_direction: tuple[float, float, float] = (-0.5, 0.55, -0.65)  # towards the sun; normalised
+    kind: str = "studio"
+    sun_direction: tuple[float, float, float] = (-0.5, 0.55, -0.65)  # towards the light; normalised
     files: tuple[str, ...] = ()  # cubemap: six images (+x, -x, +y, -y, +z, -z); equirect: one
     resolution: int = 1024  # width of the equirectangular map the environment is baked into
+    table_height: float = 0.0  # studio: y of the table top, m
+    tile: float = 0.03  # studio: edge of one checker square, m
+    shadow: float = 0.55  # studio: how dark the contact shadow gets (0 = none)
+
+    @property
+    def has_table(self) -> bool:
+        return self.kind == "studio"
 
     def __post_init__(self) -> None:
         n = math.sqrt(sum(x * x for x in self.sun_direction)) or 1.0
@@ -169,8 +184,9 @@ def _read_render(rc: RenderConfig, s: dict) -> None:
 
 def _read_camera(s: dict) -> CameraConfig:
     p = "camera"
-    _check_known(s, p, {"position", "target", "fov"})
+    _check_known(s, p, {"position", "target", "fov", "follow"})
     cam = CameraConfig()
+    cam.follow = _choice(s, "follow", p, cam.follow, FOLLOW_MODES)
     cam.position = _vec3(s, "position", p, cam.position)
     cam.target = _vec3(s, "target", p, cam.target)
     cam.fov = _float(s, "fov", p, cam.fov, 1.0, 150.0)
@@ -185,7 +201,8 @@ def _read_camera(s: dict) -> CameraConfig:
 
 def _read_environment(s: dict, base_dir: str | None) -> EnvironmentConfig:
     p = "environment"
-    _check_known(s, p, {"kind", "sun_direction", "files", "file", "resolution"})
+    _check_known(s, p, {"kind", "sun_direction", "files", "file", "resolution", "table_height", "tile",
+                        "shadow"})
     env = EnvironmentConfig()
     env.kind = _choice(s, "kind", p, env.kind, ENVIRONMENT_KINDS)
     sun = _vec3(s, "sun_direction", p, env.sun_direction)
@@ -194,6 +211,12 @@ def _read_environment(s: dict, base_dir: str | None) -> EnvironmentConfig:
         raise RenderConfigError("environment.sun_direction: expected a non-zero vector")
     env.sun_direction = (sun[0] / n, sun[1] / n, sun[2] / n)
     env.resolution = _int(s, "resolution", p, env.resolution, 64, 8192)
+    env.table_height = _float(s, "table_height", p, env.table_height, -10.0, 10.0)
+    env.tile = _float(s, "tile", p, env.tile, 0.001, 10.0)
+    env.shadow = _float(s, "shadow", p, env.shadow, 0.0, 1.0)
+    if env.kind != "studio" and any(k in s for k in ("table_height", "tile", "shadow")):
+        raise RenderConfigError(f"environment.kind: table_height, tile and shadow need kind \"studio\", "
+                                f"got {env.kind!r}")
     if env.kind == "cubemap":
         files = s.get("files")
         if not isinstance(files, list) or len(files) != 6 or not all(isinstance(f, str) for f in files):

@@ -97,6 +97,51 @@ def procedural(cfg: EnvironmentConfig) -> np.ndarray:
     return np.clip(img, 0.0, 1.0).astype(np.float32)
 
 
+# The studio set's light (display values; the softbox is far brighter than white so that even a
+# few per cent of it reflected by the water reads as a highlight).
+BACKDROP_LOW = np.array([0.86, 0.85, 0.83])  # at the horizon, where the backdrop meets the table
+BACKDROP_HIGH = np.array([0.30, 0.33, 0.40])  # overhead
+FLOOR = np.array([0.55, 0.53, 0.50])  # below the horizon (only reflections reach past the table)
+SOFTBOX = np.array([7.0, 6.8, 6.4])
+SOFTBOX_HALF = (math.radians(24.0), math.radians(13.0))  # half width and half height (angles)
+
+
+def studio(cfg: EnvironmentConfig) -> np.ndarray:
+    """A photo studio at infinity: a backdrop that darkens upwards and towards the sides, and one
+    large rectangular softbox in cfg.sun_direction. The table top is not in this map: the ray
+    tracer intersects it as a plane (it needs parallax and the contact shadow)."""
+    w = cfg.resolution
+    d = directions(w)
+    y = d[..., 1]
+    up = np.clip(y, 0.0, 1.0)[..., None]
+    rise = np.clip(up / 0.6, 0.0, 1.0)
+    back = BACKDROP_LOW + (BACKDROP_HIGH - BACKDROP_LOW) * (rise * rise * (3.0 - 2.0 * rise))
+    # Lighter behind the set (-z), a little darker behind the camera: a sweep lit from the front.
+    facing = 0.5 * (1.0 - d[..., 2])[..., None]
+    back = back * (0.72 + 0.28 * facing)
+    fall = np.clip(-y / 0.3, 0.0, 1.0)[..., None]  # below the horizon: no seam where it meets the backdrop
+    low = BACKDROP_LOW * (0.72 + 0.28 * facing)
+    floor = low + (FLOOR * (0.8 + 0.2 * facing) - low) * fall
+    img = np.where((y >= 0.0)[..., None], back, floor)
+    img = img + SOFTBOX * _softbox_mask(d, np.asarray(cfg.sun_direction, np.float64))[..., None]
+    return img.astype(np.float32)
+
+
+def _softbox_mask(d: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """1 inside a rectangle of SOFTBOX_HALF angles around `centre` (its long side horizontal),
+    fading out over a few degrees so reflections of it have soft edges."""
+    right = np.cross(centre, [0.0, 1.0, 0.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, centre)
+    fwd = d @ centre
+    a = np.arctan2(d @ right, fwd)
+    b = np.arctan2(d @ up, fwd)
+    soft = math.radians(3.0)
+    ma = np.clip((SOFTBOX_HALF[0] - np.abs(a)) / soft + 0.5, 0.0, 1.0)
+    mb = np.clip((SOFTBOX_HALF[1] - np.abs(b)) / soft + 0.5, 0.0, 1.0)
+    return np.where(fwd > 0.0, ma * mb, 0.0)
+
+
 def _read_rgb(path: str, key: str) -> np.ndarray:
     img = cv2.imread(path, cv2.IMREAD_COLOR)
     if img is None or img.size == 0:
@@ -148,6 +193,8 @@ def from_cubemap(paths: tuple[str, ...], width: int) -> np.ndarray:
 
 def load(cfg: EnvironmentConfig) -> np.ndarray:
     """The scene's environment as an equirectangular float32 map (H = W/2, W, 3)."""
+    if cfg.kind == "studio":
+        return studio(cfg)
     if cfg.kind == "procedural":
         return procedural(cfg)
     if cfg.kind == "equirect":

@@ -7,8 +7,8 @@ import time
 import numpy as np
 import taichi as ti
 
-from render import environment, tracer, volume
-from render.camera import CameraBasis
+from render import environment, shadow, studio, tracer, volume
+from render.camera import CameraBasis, Follow
 from render.config import RenderConfig
 from sim import backend
 
@@ -90,10 +90,17 @@ class Renderer:
         self.n_tiles = (-(-self.width // tracer.TILE)) * (-(-self.height // tracer.TILE))
         self.tmin = ti.ndarray(ti.i32, shape=self.n_tiles)  # float bit patterns, see tracer.clear_tiles
         self.tmax = ti.ndarray(ti.i32, shape=self.n_tiles)
-        self.set_camera(rc.camera)
-        self._plan = None
+        self.shadow = ti.ndarray(ti.f32, shape=(shadow.SIZE, shadow.SIZE))
         self._fp = np.zeros(tracer.FP_SIZE, np.float32)
         self._ip = np.zeros(tracer.IP_SIZE, np.int32)
+        e = rc.environment
+        self._fp[studio.FP_TABLE_ON] = float(e.has_table)
+        self._fp[studio.FP_TABLE_Y] = e.table_height
+        self._fp[studio.FP_TILE] = e.tile
+        self._follow = Follow(rc.camera) if rc.camera.follow == "water" else None
+        self.keep_clear: tuple[int, int, int, int] | None = None  # the water's and container's pixels
+        self.set_camera(rc.camera)
+        self._plan = None
         self._no_fluid = volume.plan_grid(np.zeros(3), np.zeros(3), self.spacing, rc.voxel, rc.smoothing,
                                           rc.max_grid)
         # Compile now, so the first real frame is not slow.
@@ -104,8 +111,14 @@ class Renderer:
     def set_camera(self, cam) -> None:
         self.camera = CameraBasis.from_config(cam)
         c = self.camera
-        tracer.bake_background(self.bg, self.env, self.width, self.height, c.fwd.astype(np.float32),
-                               c.right.astype(np.float32), c.up.astype(np.float32), c.tan_half)
+        fp = self._fp
+        fp[tracer.FP_EYE:tracer.FP_EYE + 3] = c.eye
+        fp[tracer.FP_FWD:tracer.FP_FWD + 3] = c.fwd
+        fp[tracer.FP_RIGHT:tracer.FP_RIGHT + 3] = c.right
+        fp[tracer.FP_UP:tracer.FP_UP + 3] = c.up
+        fp[tracer.FP_TAN] = c.tan_half
+        fp[studio.FP_PIX] = 2.0 * c.tan_half / self.height  # one pixel's angle: the checker's filter
+        tracer.bake_background(self.bg, self.env, self.shadow, fp, self.width, self.height)
         self._cam_args = tuple(v.astype(np.float32) for v in (c.eye, c.fwd, c.right, c.up))
         self.bg_u8 = (np.clip(self.bg.to_numpy(), 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
 
@@ -191,6 +204,10 @@ class Renderer:
         elif out.shape != (self.height, self.width, 3) or out.dtype != np.uint8 or not out.flags.c_contiguous:
             raise ValueError(f"out: expected a contiguous ({self.height}, {self.width}, 3) uint8 array")
         t0 = time.perf_counter()
+        if self._follow is not None and p.shape[0] > 0:
+            moved = self._follow.update(0.5 * (p.min(axis=0) + p.max(axis=0)))
+            if moved is not None:
+                self.set_camera(moved)
         rects = []
         plan = self._no_fluid
         self._plan = None
@@ -205,11 +222,11 @@ class Renderer:
         cc = self._container_corners(cargs)
         if cc is not None:
             rects.append(self._screen_rect(cc))
-        rects = [r for r in rects if r is not None]
+        self.keep_clear = _union([r for r in rects if r is not None])
+        rects.append(self._shadow_rect(p, cargs))
+        rect = _union([r for r in rects if r is not None])
         np.copyto(out, self.bg_u8)
-        if rects:
-            rect = (min(r[0] for r in rects), min(r[1] for r in rects), max(r[2] for r in rects),
-                    max(r[3] for r in rects))
+        if rect is not None:
             self._trace(out, p.shape[0] > 0, plan, cargs, rect)
         t2 = time.perf_counter()
         self.timings = {"ms_volume": (t1 - t0) * 1e3, "ms_raycast": (t2 - t1) * 1e3}
@@ -225,15 +242,31 @@ class Renderer:
                 return
         tracer.clear_tiles(self.tmin, self.tmax, self.n_tiles, 1)
 
+    def _shadow_rect(self, p: np.ndarray, cargs) -> tuple[int, int, int, int] | None:
+        """Build this frame's contact shadow; the pixels it can darken (None: no shadow)."""
+        e = self.rc.environment
+        self._ip[tracer.IP_SHADOW_N] = 0
+        if not e.has_table:
+            return None
+        kind, cpos, cyaw, crad, _cheight, csize = cargs
+        cont = None
+        if kind != tracer.KIND_NONE and abs(cpos[1] - (0.5 * csize[1] if kind == tracer.KIND_BOX else 0.0)
+                                            - e.table_height) < 0.01:  # it stands on the table
+            cont = ("glass" if kind == tracer.KIND_GLASS else "box", cpos, cyaw, crad, csize)
+        sm = shadow.build(p, self.spacing, e.table_height, e.shadow, cont)
+        if sm is None:
+            return None
+        self.shadow.from_numpy(sm.lit)
+        self._fp[studio.FP_SHADOW_X] = sm.x0
+        self._fp[studio.FP_SHADOW_Z] = sm.z0
+        self._fp[studio.FP_SHADOW_INV] = 1.0 / sm.cell
+        self._ip[tracer.IP_SHADOW_N] = sm.lit.shape[0]
+        return self._screen_rect(sm.corners(e.table_height))
+
     def _trace(self, out: np.ndarray, has_fluid: bool, plan: volume.GridPlan, cargs, rect) -> None:
-        rc, c = self.rc, self.camera
+        rc = self.rc
         kind, cpos, cyaw, crad, cheight, csize = cargs
         fp, ip = self._fp, self._ip
-        fp[tracer.FP_EYE:tracer.FP_EYE + 3] = c.eye
-        fp[tracer.FP_FWD:tracer.FP_FWD + 3] = c.fwd
-        fp[tracer.FP_RIGHT:tracer.FP_RIGHT + 3] = c.right
-        fp[tracer.FP_UP:tracer.FP_UP + 3] = c.up
-        fp[tracer.FP_TAN] = c.tan_half
         fp[tracer.FP_ORIGIN:tracer.FP_ORIGIN + 3] = plan.origin
         fp[tracer.FP_VOXEL] = plan.voxel
         fp[tracer.FP_ISO] = rc.iso
@@ -252,9 +285,16 @@ class Renderer:
         ip[tracer.IP_BISECT] = rc.bisection
         ip[tracer.IP_KIND] = kind
         ip[tracer.IP_RECT:tracer.IP_RECT + 4] = rect
-        tracer.trace(out, self.bg, self.env, self.dens, self.grad, self.occ, self.tmin, self.tmax, fp, ip,
-                     rc.refraction == "two_surface", rc.absorbs, rc.container)
+        tracer.trace(out, self.bg, self.env, self.shadow, self.dens, self.grad, self.occ, self.tmin,
+                     self.tmax, fp, ip, rc.refraction == "two_surface", rc.absorbs, rc.container)
         ti.sync()
+
+
+def _union(rects: list) -> tuple[int, int, int, int] | None:
+    if not rects:
+        return None
+    return (min(r[0] for r in rects), min(r[1] for r in rects), max(r[2] for r in rects),
+            max(r[3] for r in rects))
 
 
 def _corners(lo, hi) -> np.ndarray:

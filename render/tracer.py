@@ -15,6 +15,7 @@ template arguments.
 import taichi as ti
 
 from render.optics import ENTER_RATIO, LEAVE_RATIO, fresnel_exact, reflect, refract, schlick
+from render.studio import FP_TABLE_END, FP_TABLE_Y, env_lookup, shadow_at, world
 from render.volume import B1, BLOCK, CELL, EMPTY, F1, FULL, MIXED, V1, vidx
 
 INF = 1e30
@@ -27,48 +28,9 @@ KIND_NONE, KIND_GLASS, KIND_BOX = 0, 1, 2
 V2 = ti.types.ndarray(dtype=ti.math.vec3, ndim=2)
 V3 = ti.types.ndarray(dtype=ti.math.vec3, ndim=3)
 U3 = ti.types.ndarray(dtype=ti.u8, ndim=3)
+S2 = ti.types.ndarray(dtype=ti.f32, ndim=2)
 INNER_STEP = 2.0  # the back surface is seen only through refraction: march it coarser
 TILE = 8  # pixels per side of a screen tile holding a depth range of the fluid's surface
-
-
-@ti.func
-def env_lookup(env: ti.template(), d):
-    """Bilinear sample of the cube map env (6, n, n) in direction d (OpenGL face orientation)."""
-    n = env.shape[1]
-    ax, ay, az = ti.abs(d.x), ti.abs(d.y), ti.abs(d.z)
-    face = 0
-    sc, tc, ma = 0.0, 0.0, 1.0
-    if ax >= ay and ax >= az:
-        ma = ax
-        tc = -d.y
-        if d.x > 0.0:
-            face, sc = 0, -d.z
-        else:
-            face, sc = 1, d.z
-    elif ay >= az:
-        ma = ay
-        sc = d.x
-        if d.y > 0.0:
-            face, tc = 2, d.z
-        else:
-            face, tc = 3, -d.z
-    else:
-        ma = az
-        tc = -d.y
-        if d.z > 0.0:
-            face, sc = 4, d.x
-        else:
-            face, sc = 5, -d.x
-    inv = 0.5 / ti.max(ma, 1e-12)
-    x = ti.min(ti.max((sc * inv + 0.5) * n - 0.5, 0.0), n - 1.0001)
-    y = ti.min(ti.max((tc * inv + 0.5) * n - 0.5, 0.0), n - 1.0001)
-    ix = ti.cast(x, ti.i32)
-    iy = ti.cast(y, ti.i32)
-    fx = x - ix
-    fy = y - iy
-    top = env[face, iy, ix] * (1.0 - fx) + env[face, iy, ix + 1] * fx
-    bot = env[face, iy + 1, ix] * (1.0 - fx) + env[face, iy + 1, ix + 1] * fx
-    return top * (1.0 - fy) + bot * fy
 
 
 @ti.func
@@ -211,15 +173,18 @@ def surface_normal(grad: ti.template(), p, dims, d):
 
 
 @ti.func
-def shade_water(env: ti.template(), dens: ti.template(), grad: ti.template(), occ: ti.template(),
-                ov, d, t_hit, dims, blocks, iso, step, nbisect,
+def shade_water(env: ti.template(), shadow: ti.template(), fp: ti.template(), n_shadow,
+                dens: ti.template(), grad: ti.template(), occ: ti.template(),
+                ov, d, t_hit, dims, blocks, iso, step, nbisect, origin,
                 voxel, absorption, two_surface: ti.template(), absorbs: ti.template()):
-    """Colour at the front surface point (paper 4.2, Steps 2-7, plus Beer-Lambert absorption)."""
+    """Colour at the front surface point (paper 4.2, Steps 2-7, plus Beer-Lambert absorption).
+    Rays leaving the water see the studio (table and shadow) or the environment (studio.world)."""
     p1 = ov + t_hit * d
+    p1m = origin + p1 * voxel
     n1 = surface_normal(grad, p1, dims, d)
     cos1 = -n1.dot(d)
     r_in = schlick(cos1, ENTER_RATIO)
-    refl1 = env_lookup(env, reflect(d, n1))
+    refl1 = world(env, shadow, fp, n_shadow, p1m, reflect(d, n1), t_hit * voxel)
     d2, _k = refract(d, n1, ENTER_RATIO)
     d2 = safe_dir(d2.normalized())
     inner = ti.Vector([0.0, 0.0, 0.0])
@@ -238,14 +203,16 @@ def shade_water(env: ti.template(), dens: ti.template(), grad: ti.template(), oc
             n2 = surface_normal(grad, p2, dims, d2)
         cos2 = -n2.dot(d2)
         r_out = fresnel_exact(cos2, LEAVE_RATIO)
-        refl2 = env_lookup(env, reflect(d2, n2))
+        p2m = origin + p2 * voxel
+        far = (t_hit + t2) * voxel
+        refl2 = world(env, shadow, fp, n_shadow, p2m, reflect(d2, n2), far)
         d3, k = refract(d2, n2, LEAVE_RATIO)
         refr2 = refl2
         if k > 0.0:
-            refr2 = env_lookup(env, d3.normalized())
+            refr2 = world(env, shadow, fp, n_shadow, p2m, d3.normalized(), far)
         inner = r_out * refl2 + (1.0 - r_out) * refr2
     else:
-        inner = env_lookup(env, d2)
+        inner = world(env, shadow, fp, n_shadow, p1m, d2, t_hit * voxel)
         if ti.static(absorbs):
             hi = ti.Vector([dims[0] - 1.0, dims[1] - 1.0, dims[2] - 1.0])
             _t0, t_out = box_span(p1, d2, hi)
@@ -427,10 +394,12 @@ def tile_ranges(cells: B1, tmin: B1, tmax: B1, ncells: ti.math.ivec3,
 
 
 @ti.kernel
-def bake_background(bg: V2, env: V3, w: ti.i32, h: ti.i32, fwd: ti.math.vec3,
-                    right: ti.math.vec3, up: ti.math.vec3, tan_half: ti.f32):
+def bake_background(bg: V2, env: V3, shadow: S2, fp: F1, w: ti.i32, h: ti.i32):
+    """What each pixel sees with no water and no container: the environment, and the table top
+    in the studio without any shadow (the trace kernel darkens the shadowed pixels)."""
+    eye, fwd, right, up = _vec3(fp, FP_EYE), _vec3(fp, FP_FWD), _vec3(fp, FP_RIGHT), _vec3(fp, FP_UP)
     for y, x in ti.ndrange(h, w):
-        bg[y, x] = env_lookup(env, camera_ray(x, y, w, h, fwd, right, up, tan_half))
+        bg[y, x] = world(env, shadow, fp, 0, eye, camera_ray(x, y, w, h, fwd, right, up, fp[FP_TAN]), 0.0)
 
 
 # Layout of the parameter arrays `trace` reads (one array each instead of ~30 arguments: the
@@ -438,9 +407,10 @@ def bake_background(bg: V2, env: V3, w: ti.i32, h: ti.i32, fwd: ti.math.vec3,
 FP_EYE, FP_FWD, FP_RIGHT, FP_UP, FP_TAN = 0, 3, 6, 9, 12
 FP_ORIGIN, FP_VOXEL, FP_ISO, FP_STEP, FP_ABSORB = 13, 16, 17, 18, 19
 FP_CPOS, FP_CYAW, FP_CRAD, FP_CHEIGHT, FP_CSIZE = 22, 25, 26, 27, 28
-FP_SIZE = 31
+FP_SIZE = FP_TABLE_END  # 31 .. FP_TABLE_END - 1: the studio's table and shadow map (render.studio)
 IP_W, IP_H, IP_FLUID, IP_DIMS, IP_BLOCKS, IP_BISECT, IP_KIND, IP_RECT = 0, 1, 2, 3, 6, 9, 10, 11
-IP_SIZE = 15
+IP_SHADOW_N = 15
+IP_SIZE = 16
 I1 = ti.types.ndarray(dtype=ti.i32, ndim=1)
 
 
@@ -455,9 +425,11 @@ def _ivec3(ip: ti.template(), i: ti.template()):
 
 
 @ti.kernel
-def trace(out: U3, bg: V2, env: V3, dens: F1, grad: V1, occ: B1, tmin: B1, tmax: B1, fp: F1, ip: I1,
-          two_surface: ti.template(), absorbs: ti.template(), container: ti.template()):
+def trace(out: U3, bg: V2, env: V3, shadow: S2, dens: F1, grad: V1, occ: B1, tmin: B1, tmax: B1, fp: F1,
+          ip: I1, two_surface: ti.template(), absorbs: ti.template(), container: ti.template()):
     w, h, has_fluid, nbisect, kind = ip[IP_W], ip[IP_H], ip[IP_FLUID], ip[IP_BISECT], ip[IP_KIND]
+    n_shadow = ip[IP_SHADOW_N]
+    table_y = fp[FP_TABLE_Y]
     dims = _ivec3(ip, IP_DIMS)
     blocks = _ivec3(ip, IP_BLOCKS)
     rect = ti.Vector([ip[IP_RECT], ip[IP_RECT + 1], ip[IP_RECT + 2], ip[IP_RECT + 3]])
@@ -471,6 +443,8 @@ def trace(out: U3, bg: V2, env: V3, dens: F1, grad: V1, occ: B1, tmin: B1, tmax:
     for y, x in ti.ndrange((rect[1], rect[3]), (rect[0], rect[2])):
         d = safe_dir(camera_ray(x, y, w, h, fwd, right, up, tan_half))
         col = bg[y, x]
+        if n_shadow > 0 and d.y < 0.0 and eye.y > table_y:  # the baked table, shadowed
+            col = col * shadow_at(shadow, fp, n_shadow, eye + (table_y - eye.y) / d.y * d)
         t_water = INF  # metres
         if has_fluid:
             ov = (eye - origin) / voxel
@@ -483,8 +457,8 @@ def trace(out: U3, bg: V2, env: V3, dens: F1, grad: V1, occ: B1, tmin: B1, tmax:
                 found, th = march(dens, occ, ov, d, t0, t1, dims, blocks, iso, step, nbisect, False)
                 if found:
                     t_water = th * voxel
-                    col = shade_water(env, dens, grad, occ, ov, d, th, dims, blocks, iso, step, nbisect,
-                                      voxel, absorption, two_surface, absorbs)
+                    col = shade_water(env, shadow, fp, n_shadow, dens, grad, occ, ov, d, th, dims, blocks,
+                                      iso, step, nbisect, origin, voxel, absorption, two_surface, absorbs)
         if ti.static(container):
             if kind != KIND_NONE:
                 col = composite_container(env, eye, d, col, t_water, kind, cpos, cyaw, crad, cheight, csize)
