@@ -53,6 +53,8 @@ class Summary:
     substeps_sum: int = 0
     steady_frames: int = 0
     factor_last: float | None = None
+    attract_frames: int = 0  # frames driven by the attract recording
+    cameraless_frames: int = 0  # frames made while no camera delivered (lost, stalled, not found)
     records: list[FrameRecord] = field(default_factory=list)
 
     @property
@@ -73,7 +75,8 @@ class Summary:
             "frames": self.frames, "wall_s": round(self.wall_s, 3), "fps": round(self.fps, 2),
             "fps_steady": round(self.steady_fps, 2),
             "sim_time": round(self.sim_time, 4), "dropped": self.dropped, "resets": self.resets,
-            "reconnects": self.reconnects,
+            "reconnects": self.reconnects, "attract_frames": self.attract_frames,
+            "cameraless_frames": self.cameraless_frames,
             "density_error_peak": round(self.density_error_peak, 5),
             "substeps_mean": round(self.substeps_sum / n, 2) if n else None,
             "slow_motion_mean": round(self.factor_sum / n, 3) if n else self.factor_last,
@@ -337,7 +340,9 @@ class Kiosk:
 
             img = fit(img, self.present_size)
         if self.show_hud and self.hud is not None:
-            img = self.hud(img, self._hud_lines(ff), self._skeleton(out), self.hint)
+            # the inset shows the camera's picture and the state, away from the water
+            img = self.hud(img, self._hud_lines(ff), self._skeleton(out), self.hint, camera=ff.image,
+                           state=self._state, keep_clear=getattr(self.renderer, "keep_clear", None))
         return img
 
     def _present(self, img) -> bool:
@@ -386,6 +391,8 @@ class Kiosk:
         s.frames += 1
         s.sim_time = float(state.time)
         s.factor_last = self.pacer.factor
+        s.attract_frames += bool(ff.attract)
+        s.cameraless_frames += ff.index < 0
         if s.first_frame_s is None:
             s.first_frame_s = t_end - self._start
             s.first_frame_age_s = process_age()
