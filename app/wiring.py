@@ -197,8 +197,8 @@ def interaction_factory(sc):
 def hud_function():
     from render.hud import draw_hud
 
-    def hud(img, lines, skeleton, hint):
-        return draw_hud(img, lines, skeleton=skeleton, hint=hint)
+    def hud(img, lines, skeleton, hint, **inset):
+        return draw_hud(img, lines, skeleton=skeleton, hint=hint, **inset)
 
     return hud
 

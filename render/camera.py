@@ -4,10 +4,23 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from render.config import CameraConfig
+
+
+class ScreenRect(NamedTuple):
+    """Pixels x0 <= x < x1, y0 <= y < y1 of a picture width x height (the water's and the
+    container's part of a frame, which the overlay keeps clear of)."""
+
+    x0: int
+    y0: int
+    x1: int
+    y1: int
+    width: int
+    height: int
 
 
 @dataclass

@@ -8,7 +8,7 @@ import numpy as np
 import taichi as ti
 
 from render import environment, shadow, studio, tracer, volume
-from render.camera import CameraBasis, Follow
+from render.camera import CameraBasis, Follow, ScreenRect
 from render.config import RenderConfig
 from sim import backend
 
@@ -98,7 +98,7 @@ class Renderer:
         self._fp[studio.FP_TABLE_Y] = e.table_height
         self._fp[studio.FP_TILE] = e.tile
         self._follow = Follow(rc.camera) if rc.camera.follow == "water" else None
-        self.keep_clear: tuple[int, int, int, int] | None = None  # the water's and container's pixels
+        self.keep_clear: ScreenRect | None = None  # the last frame's water and container
         self.set_camera(rc.camera)
         self._plan = None
         self._no_fluid = volume.plan_grid(np.zeros(3), np.zeros(3), self.spacing, rc.voxel, rc.smoothing,
@@ -222,7 +222,8 @@ class Renderer:
         cc = self._container_corners(cargs)
         if cc is not None:
             rects.append(self._screen_rect(cc))
-        self.keep_clear = _union([r for r in rects if r is not None])
+        clear = _union([r for r in rects if r is not None])
+        self.keep_clear = None if clear is None else ScreenRect(*clear, self.width, self.height)
         rects.append(self._shadow_rect(p, cargs))
         rect = _union([r for r in rects if r is not None])
         np.copyto(out, self.bg_u8)

@@ -57,7 +57,7 @@ class HudSpy:
     def __init__(self) -> None:
         self.lines: list[list[str]] = []
 
-    def __call__(self, img, lines, skeleton, hint):
+    def __call__(self, img, lines, skeleton, hint, **inset):
         self.lines.append(list(lines))
         return img
 
