@@ -24,6 +24,8 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from app.pacing import DueClock, Ticker
 from gestures.types import Frame
 
@@ -41,6 +43,42 @@ class FeedFrame:
     restart: bool = False  # the interaction should start afresh (visitor arrived, demo restarted)
     track_ms: float = 0.0
     skipped: list = field(default_factory=list)  # (t, hands) of camera frames dropped before this one
+
+
+def usable_image(img) -> np.ndarray | None:
+    """The frame as the 8-bit BGR picture the tracker takes, or None for a frame to skip.
+
+    Cameras deliver odd frames now and then: grey (one channel) and BGRA ones are converted;
+    None, empty, non-8-bit and other shapes are skipped."""
+    if not isinstance(img, np.ndarray) or img.dtype != np.uint8 or img.ndim not in (2, 3):
+        return None
+    if img.size == 0:
+        return None
+    if img.ndim == 2 or img.shape[2] == 1:
+        import cv2
+
+        return cv2.cvtColor(img.reshape(img.shape[:2]), cv2.COLOR_GRAY2BGR)
+    if img.shape[2] == 4:
+        import cv2
+
+        return cv2.cvtColor(img, cv2.COLOR_BGRA2BGR)
+    return img if img.shape[2] == 3 else None
+
+
+def track(tracker, frame: Frame) -> tuple[Frame, float]:
+    """The frame with its hands tracked (an unusable picture: no hands), and the tracking ms.
+    A tracker that fails on one picture skips that frame's hands: a kiosk keeps going."""
+    img = usable_image(frame.image)
+    hands: list = []
+    t0 = time.perf_counter()
+    if img is not None:
+        try:
+            hands = list(tracker.observe(Frame(index=frame.index, t=frame.t, image=img)))
+        except Exception as e:  # noqa: BLE001 - one bad picture must not stop the loop
+            log.warning("tracking failed on frame %d (%s: %s); frame skipped", frame.index,
+                        type(e).__name__, e)
+    ms = (time.perf_counter() - t0) * 1000.0
+    return Frame(index=frame.index, t=frame.t, image=img, hands=hands), ms
 
 
 class _Opened:
@@ -89,11 +127,8 @@ class _CameraReader(_Opened):
         try:
             for frame in self.it:
                 ms = 0.0
-                if self._tracker is not None and frame.hands is None and frame.image is not None:
-                    t0 = time.perf_counter()
-                    hands = self._tracker.observe(frame)
-                    ms = (time.perf_counter() - t0) * 1000.0
-                    frame = Frame(index=frame.index, t=frame.t, image=frame.image, hands=list(hands))
+                if self._tracker is not None and frame.hands is None:
+                    frame, ms = track(self._tracker, frame)
                 with self._cond:
                     self._seq += 1
                     self._latest, self._latest_ms = frame, ms
@@ -307,17 +342,11 @@ class Feed:
         return FeedFrame(t=now, index=-self._synthetic, image=None, hands=[], notice=notice)
 
     def _observe(self, frame) -> FeedFrame:
-        hands = frame.hands
         ms = 0.0
-        if hands is None:
-            if self._tracker is not None and frame.image is not None:
-                t0 = time.perf_counter()
-                hands = self._tracker.observe(frame)
-                ms = (time.perf_counter() - t0) * 1000.0
-            else:
-                hands = []
-        return FeedFrame(t=float(frame.t), index=int(frame.index), image=frame.image, hands=list(hands),
-                         track_ms=ms)
+        if frame.hands is None and self._tracker is not None:
+            frame, ms = track(self._tracker, frame)
+        return FeedFrame(t=float(frame.t), index=int(frame.index), image=frame.image,
+                         hands=list(frame.hands or []), track_ms=ms)
 
     def _lose(self, why: str) -> None:
         log.warning("camera lost (%s); retrying every %.1f s", why, self._retry)

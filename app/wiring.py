@@ -180,7 +180,10 @@ def build_parts(sc, *, render: bool = True, size: tuple[int, int] | None = None)
         rc = sc.render_config()
         if size is not None:
             rc = rc.with_size(*size)
-        renderer = Renderer(rc, spacing=cfg.spacing)
+        try:
+            renderer = Renderer(rc, spacing=cfg.spacing)
+        except (ValueError, OSError) as e:  # an environment image that is not one, and the like
+            raise UserError(f"{sc.path}: {e}") from None
     t2 = time.perf_counter()
     log.info("scene %s: %d particles, backend %s; built sim in %.2f s, renderer in %.2f s",
              sc.name, fluid.n, sim.backend.backend(), t1 - t0, t2 - t1)
