@@ -49,6 +49,8 @@ class WaveDetector:
         self._ext: Sample | None = None  # current turning-point candidate
         self._turns: list[Sample] = []  # confirmed turning points of the current run
         self._samples: deque[Sample] = deque()
+        self._prev_t = -math.inf
+        self._ext_gap_end: float | None = None  # the extreme was the last sample before a gap ending here
 
     @property
     def last_turn(self) -> float:
@@ -67,6 +69,9 @@ class WaveDetector:
         while self._samples and self._samples[0].t < s.t - cfg.wave_window_s - 1.0:
             self._samples.popleft()
         swing = cfg.wave_min_swing * s.pw
+        prev_t, self._prev_t = self._prev_t, s.t
+        if self._ext is not None and self._ext.t == prev_t and s.t - prev_t > cfg.reacquire_gap_s:
+            self._ext_gap_end = s.t  # lost right after the extreme: the real turn lies in the gap
         if self._dir == 0:
             if self._lo is None or s.x < self._lo.x:
                 self._lo = s
@@ -77,10 +82,13 @@ class WaveDetector:
             elif self._hi.x - s.x >= swing:
                 self._dir, self._ext = -1, s
         elif self._dir * (s.x - self._ext.x) > 0:
-            self._ext = s
+            self._ext, self._ext_gap_end = s, None
         elif self._dir * (self._ext.x - s.x) >= swing:
-            self._turn(self._ext)
-            self._dir, self._ext = -self._dir, s
+            p = self._ext
+            if self._ext_gap_end is not None:  # halfway through the gap, not at its last sighting
+                p = Sample(0.5 * (p.t + self._ext_gap_end), p.x, p.y, p.pw, p.open)
+            self._turn(p)
+            self._dir, self._ext, self._ext_gap_end = -self._dir, s, None
         return self._recognised(s.t)
 
     def _turn(self, p: Sample) -> None:
@@ -94,8 +102,16 @@ class WaveDetector:
     def _recognised(self, t: float) -> bool:
         cfg = self.cfg
         turns = [p for p in self._turns if p.t >= t - cfg.wave_window_s]
-        if len(turns) < cfg.wave_min_reversals:
+        if len(turns) < cfg.wave_min_reversals or self._ext is None:
             return False
+        # the swings between turning points, and the one under way (to the current extreme): a wave
+        # is seen as soon as its last swing has come most of the way, without waiting for it to turn
+        xs_turn = [p.x for p in turns] + [self._ext.x]
+        swings = np.abs(np.diff(xs_turn))
+        if len(swings) < 2 or swings[-1] < cfg.wave_last_swing * float(np.median(swings[:-1])):
+            return False
+        if swings.min() < cfg.wave_swing_ratio * swings.max():
+            return False  # one big sweep with small wiggles is not a wave
         span = [s for s in self._samples if s.t >= turns[0].t]
         xs = np.array([s.x for s in span])
         ys = np.array([s.y for s in span])
@@ -114,15 +130,17 @@ class PushDetector:
     def reset(self) -> None:
         self._samples: deque[Sample] = deque()
         self._start: float | None = None
+        self._fresh_max = 0.0  # largest size seen in the settle window of the current track
         self.armed = True
         self._slow_since: float | None = None
 
     def update(self, s: Sample) -> bool:
         cfg = self.cfg
         if self._start is None:
-            self._start = s.t
-        if s.t - self._start < cfg.push_settle_s:
-            return False  # the first landmarks after a (re)detection are often too small
+            self._start, self._fresh_max = s.t, 0.0
+        fresh = s.t - self._start < cfg.push_settle_s
+        if fresh:
+            self._fresh_max = max(self._fresh_max, s.pw)
         self._samples.append(s)
         keep = max(cfg.push_window_s, 0.2)
         while self._samples and self._samples[0].t < s.t - keep:
@@ -130,14 +148,12 @@ class PushDetector:
         if not self.armed:
             self._rearm(s)
             return False
-        if s.t - self._start < cfg.push_settle_s + cfg.push_min_track_s or not s.open or not s.inside:
+        if fresh or s.t - self._start < cfg.push_min_track_s or not s.open or not s.inside:
             return False
-        base = min(self._samples, key=lambda p: p.pw)
-        if not base.inside:
+        base, base_pw = self._base()
+        if not base.inside or base_pw <= 0 or s.pw / base_pw < cfg.push_min_growth:
             return False
-        if base.pw <= 0 or s.pw / base.pw < cfg.push_min_growth:
-            return False
-        if math.hypot(s.x - base.x, s.y - base.y) > cfg.push_max_lateral * base.pw:
+        if math.hypot(s.x - base.x, s.y - base.y) > cfg.push_max_lateral * base_pw:
             return False
         span = [p for p in self._samples if p.t >= base.t]
         if float(np.mean([p.open for p in span])) < cfg.push_min_open_fraction:
@@ -145,6 +161,19 @@ class PushDetector:
         self.armed = False
         self._slow_since = None
         return True
+
+    def _base(self) -> tuple[Sample, float]:
+        """The smallest size of the window to grow from. The first landmarks of a fresh detection
+        come out up to ~25 % small, so the samples of the settle window all count as the largest
+        of them: a push that starts right after the hand appears still grows against its true
+        size, and the detector's own size jump never looks like one."""
+        settle_end = self._start + self.cfg.push_settle_s
+        best, best_pw = None, math.inf
+        for p in self._samples:
+            pw = self._fresh_max if p.t < settle_end else p.pw
+            if pw < best_pw:
+                best, best_pw = p, pw
+        return best, best_pw
 
     def reacquire(self) -> None:
         """The hand was missing for a moment: its size history starts again (armed state kept)."""
@@ -167,7 +196,7 @@ class PushDetector:
                 self.armed = True
                 self._samples.clear()
                 self._samples.append(s)
-                self._start = s.t - cfg.push_settle_s - cfg.push_min_track_s  # tracked all along
+                self._start = s.t - max(cfg.push_settle_s, cfg.push_min_track_s)  # tracked all along
         else:
             self._slow_since = None
 
@@ -197,11 +226,14 @@ class GestureClassifier:
 
     def update(self, t: float, hand: HandObservation) -> list[str]:
         """Feed the followed hand at time t; returns the gestures recognised now."""
-        if self._last_t is not None and t - self._last_t > self.cfg.max_gap_s:
-            self.reset()
         if self._last_t is not None and t <= self._last_t:
             return []
-        if self._last_t is not None and t - self._last_t > self.cfg.reacquire_gap_s:
+        gap = 0.0 if self._last_t is None else t - self._last_t
+        if gap > self.cfg.max_gap_s:
+            self.reset()
+        elif gap > self.cfg.reacquire_gap_s:
+            # a short loss (a fast hand blurred in dim light): the wave carries on across it; the
+            # push restarts its size history, as the new detection's size is not to be trusted
             self.push.reacquire()
         self._last_t = t
         pw_raw = max(hand.palm_width, 1e-6)

@@ -16,14 +16,18 @@ class GestureConfig:
     filter_min_cutoff: float = 2.0
     filter_beta: float = 0.3
     filter_d_cutoff: float = 1.0
-    # A gap in tracking longer than this restarts the classifiers (filters and histories).
-    max_gap_s: float = 0.3
+    # A gap in tracking longer than this restarts the classifiers (filters and histories); shorter
+    # gaps (a fast hand blurred in dim light, lost for a few frames) are bridged.
+    max_gap_s: float = 0.5
     # Wave: >= wave_min_reversals direction reversals of x within wave_window_s, each swing between
-    # turning points >= wave_min_swing, half-periods matching wave_min_hz..wave_max_hz, mostly
-    # horizontal, mostly an open hand. One event per waving episode; the episode ends when no
-    # reversal comes for wave_end_s.
+    # turning points >= wave_min_swing, half-periods matching wave_min_hz..wave_max_hz, then a
+    # swing under way that has come wave_last_swing of the median swing; no swing smaller than
+    # wave_swing_ratio of the largest; mostly horizontal, mostly an open hand. One event per
+    # waving episode; the episode ends when no reversal comes for wave_end_s.
     wave_window_s: float = 2.0
-    wave_min_reversals: int = 3
+    wave_min_reversals: int = 2
+    wave_last_swing: float = 0.6
+    wave_swing_ratio: float = 0.35
     wave_min_swing: float = 0.5
     wave_min_hz: float = 0.7
     wave_max_hz: float = 3.0
@@ -31,9 +35,10 @@ class GestureConfig:
     wave_min_open_fraction: float = 0.6
     wave_end_s: float = 1.0
     # Push: palm width grows by >= push_min_growth within push_window_s while the palm centre moves
-    # <= push_max_lateral (in the starting palm width) and the hand is open. The first push_settle_s
-    # after the hand is found (or found again after a gap > reacquire_gap_s) is ignored: the first
-    # landmarks of a fresh detection come out up to ~25 % small. After a push the
+    # <= push_max_lateral (in the starting palm width) and the hand is open. In the first
+    # push_settle_s after the hand is found (or found again after a gap > reacquire_gap_s) the
+    # size counts as its largest there: the first landmarks of a fresh detection come out up to
+    # ~25 % small. No push fires before the track is push_min_track_s old. After a push the
     # detector re-arms only when the hand has been slow (size change < push_rearm_rate per second,
     # centre speed < push_rearm_speed) for push_rearm_s.
     push_window_s: float = 0.6
@@ -42,7 +47,7 @@ class GestureConfig:
     push_min_open_fraction: float = 0.6
     push_settle_s: float = 0.25
     edge_margin: float = 0.02  # a palm point this close to the image border: size unreliable, no push
-    push_min_track_s: float = 0.3
+    push_min_track_s: float = 0.3  # from the (re)detection
     reacquire_gap_s: float = 0.1
     push_rearm_rate: float = 0.25
     push_rearm_speed: float = 1.5
@@ -50,8 +55,10 @@ class GestureConfig:
     # Interaction: hand lost this long ends an engagement; RELEASED shows for released_hold_s.
     lost_timeout_s: float = 1.5
     released_hold_s: float = 0.5
-    # Same hand from frame to frame when the palm centre moved less than this (palm widths).
+    # Same hand from frame to frame when the palm centre moved less than this (palm widths), plus
+    # bridge_speed palm widths per second of a tracking gap (a fast wave goes on while it is lost).
     same_hand_dist: float = 2.0
+    bridge_speed: float = 10.0
 
 
 DEFAULT = GestureConfig()

@@ -142,7 +142,7 @@ class Interaction:
         if prev is not None:
             pc = prev.palm_center_px
             near = min(hands, key=lambda h: float(np.linalg.norm(h.palm_center_px - pc)))
-            if np.linalg.norm(near.palm_center_px - pc) <= self.cfg.same_hand_dist * prev.palm_width:
+            if np.linalg.norm(near.palm_center_px - pc) <= self._reach() * prev.palm_width:
                 if self.state == ENGAGED:
                     return near  # the engaged hand keeps control while visible
                 biggest = max(hands, key=lambda h: h.palm_width)
@@ -185,7 +185,12 @@ class Interaction:
         if prev is None:
             return None
         d = np.linalg.norm(hand.palm_center_px - prev.palm_center_px)
-        return hand if d <= self.cfg.same_hand_dist * prev.palm_width else None
+        return hand if d <= self._reach() * prev.palm_width else None
+
+    def _reach(self) -> float:
+        """How far (palm widths) the followed hand may have gone since it was last seen."""
+        gap = 0.0 if self._last_seen is None or self._last_t is None else self._last_t - self._last_seen
+        return self.cfg.same_hand_dist + self.cfg.bridge_speed * max(gap - 0.05, 0.0)
 
     def _release(self, t: float) -> None:
         self.state = RELEASED

@@ -24,8 +24,21 @@ def names(traj):
 def test_wave_once_per_episode(hz):
     ev = events(trajectory(wave_fn(hz, 0.8), 4.0))
     assert [e for _, e in ev] == ["wave"]
-    # three reversals need 1.25 cycles after the onset at 0.3 s, plus the swing to confirm the last
-    assert 0.3 + 1.0 / hz <= ev[0][0] <= 0.3 + 1.6 / hz + 0.2
+    # two reversals (0.75 cycle after the onset at 0.3 s), then most of the third swing
+    assert 0.3 + 0.8 / hz <= ev[0][0] <= 0.3 + 1.2 / hz + 0.15
+
+
+def test_wave_latency_from_the_first_swing():
+    # a 1.2 Hz wave, the common speed, is recognised within 1.0 s of its onset
+    ev = events(trajectory(wave_fn(1.2, 0.8, start=0.5), 4.0))
+    assert [e for _, e in ev] == ["wave"] and ev[0][0] - 0.5 <= 1.0
+
+
+def test_one_big_sweep_with_a_wiggle_is_not_a_wave():
+    # 3 palm widths across, a 0.6 palm width wiggle back, then on: swings too unequal
+    xs = [0, 0.4, 0.7, 0.75, 0.65, 0.8, 1.0]
+    fn = lambda t: hand(150 + 180 * np.interp(t, np.linspace(0.3, 1.5, len(xs)), xs), 240, 60)  # noqa: E731
+    assert names(trajectory(fn, 3.0)) == []
 
 
 def test_wave_is_distance_independent():
@@ -110,3 +123,39 @@ def test_detectors_on_raw_samples():
     p = PushDetector()
     fired = [p.update(Sample(i / 30, 300, 200, 60 * (1 + max(0, i - 30) / 20), True)) for i in range(60)]
     assert sum(fired) == 1
+
+
+def test_wave_rides_through_short_tracking_gaps():
+    # a fast wave lost for 0.2 s around every other turn (blur in dim light) is still one wave
+    gaps = tuple((0.3 + k / 2.0 + 0.05, 0.3 + k / 2.0 + 0.25) for k in range(5))
+    assert names(trajectory(wave_fn(2.0, 0.8), 3.0, gaps=gaps)) == ["wave"]
+    # a longer loss restarts: two swings, 0.7 s lost, one swing is not a wave
+    f = wave_fn(1.5, 0.8)
+    assert names(trajectory(f, 3.0, gaps=((0.75, 1.45), (1.85, 3.0)))) == []
+
+
+def _fresh(fn, appear: float, small: float = 0.75, frames: int = 3):
+    """The hand from `appear` on; its first `frames` detections `small` x its true size."""
+    def f(t):
+        if t < appear:
+            return None
+        h = fn(t)
+        k = int(round((t - appear) * 30))
+        return hand(*h.palm_center_px, h.palm_width * (small if k < frames else 1.0)) if k < frames else h
+    return f
+
+
+def test_push_right_after_the_hand_appears():
+    # the hand appears at 0.5 s and pushes 0.3 s later: recognised, while it is still coming
+    ev = events(trajectory(_fresh(push_fn(1.0, 1.7, 0.8, 1.2), 0.5), 2.5))
+    assert [e for _, e in ev] == ["push"] and 0.8 < ev[0][0] <= 1.3
+
+
+@pytest.mark.parametrize("small", [0.6, 0.75, 0.9])
+def test_fresh_detection_size_jump_is_not_a_push(small):
+    # first landmarks up to 40 % small, then the true size, held: nothing
+    assert names(trajectory(_fresh(push_fn(1.0, 1.0, 0.0, 1.0), 0.5, small=small, frames=5), 2.5)) == []
+    # the same after a short loss in the middle of a still hand
+    traj = trajectory(_fresh(push_fn(1.0, 1.0, 0.0, 1.0), 0.5, small=small, frames=5), 3.0,
+                      gaps=((1.5, 1.7),))
+    assert names(traj) == []

@@ -124,3 +124,11 @@ def test_pure_layer_imports_no_heavy_modules():
     from pathlib import Path
 
     subprocess.run([sys.executable, "-c", code], check=True, cwd=Path(__file__).resolve().parents[1])
+
+
+def test_fast_hand_found_again_after_a_short_loss_is_the_same_hand():
+    # a 2.5 Hz wave lost for 0.2 s comes back 2.5 palm widths away: the wave is not restarted
+    # (a restart would need three new swings and miss it)
+    gaps = tuple((0.35 + 0.4 * k, 0.55 + 0.4 * k) for k in range(4))
+    _, outs = run(trajectory(wave_fn(2.5, 1.5, pw=60), 2.0, gaps=gaps))
+    assert [e.gesture for _, o in outs for e in o.events] == ["wave"]
