@@ -50,14 +50,22 @@ def open_source(spec: str, *, check: bool = False):
     try:
         src = _open(spec)
     except (ValueError, OSError) as e:
-        raise UserError(str(e) or f"cannot open source {spec}") from None
+        raise UserError(source_error(spec, e)) from None
     if check and not getattr(src, "is_live", False):
         try:
             check_file_source(spec)
         except (ValueError, OSError) as e:
             src.close()
-            raise UserError(str(e) or f"cannot read source {spec}") from None
+            raise UserError(source_error(spec, e)) from None
     return src
+
+
+def source_error(spec: str, e: BaseException) -> str:
+    """One line for a source that failed, naming the source when the error itself does not."""
+    if isinstance(e, UnicodeDecodeError):
+        return f"{spec}: not a landmark recording (not UTF-8 text at byte {e.start})"
+    msg = " ".join(str(e).split()) or type(e).__name__
+    return msg if Path(spec).name in msg or spec in msg else f"{spec}: {msg}"
 
 
 def camera_index(spec: str) -> int | None:
