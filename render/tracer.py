@@ -15,7 +15,7 @@ template arguments.
 import taichi as ti
 
 from render.optics import ENTER_RATIO, LEAVE_RATIO, fresnel_exact, reflect, refract, schlick
-from render.studio import FP_TABLE_END, FP_TABLE_Y, env_lookup, shadow_at, world
+from render.studio import FP_TABLE_END, FP_TABLE_ON, FP_TABLE_Y, env_lookup, shadow_at, world
 from render.volume import B1, BLOCK, CELL, EMPTY, F1, FULL, MIXED, V1, vidx
 
 INF = 1e30
@@ -24,6 +24,7 @@ GLASS_WALL = 0.002  # m, wall thickness used for the glass's own absorption
 GLASS_ABSORB = 25.0  # 1/m; makes grazing walls darker so the outline reads
 GLASS_TINT = (0.97, 0.99, 0.98)
 RIM = 0.003  # m: band at the glass's lip and the box's edges drawn as frosted
+BASE = 2  # marks the glass's base in the rim flags: no grazing-angle mirror (it stands on the table)
 KIND_NONE, KIND_GLASS, KIND_BOX = 0, 1, 2
 V2 = ti.types.ndarray(dtype=ti.math.vec3, ndim=2)
 V3 = ti.types.ndarray(dtype=ti.math.vec3, ndim=3)
@@ -211,6 +212,10 @@ def shade_water(env: ti.template(), shadow: ti.template(), fp: ti.template(), n_
         if k > 0.0:
             refr2 = world(env, shadow, fp, n_shadow, p2m, d3.normalized(), far)
         inner = r_out * refl2 + (1.0 - r_out) * refr2
+        if fp[FP_TABLE_ON] > 0.5 and p2m.y < fp[FP_TABLE_Y] + voxel and d2.y < 0.0:
+            # the water's underside rests on the table (or the glass's base): no air gap there,
+            # so no reflection off it, the ray goes on into the table
+            inner = world(env, shadow, fp, n_shadow, p2m, d2, far)
     else:
         inner = world(env, shadow, fp, n_shadow, p1m, d2, t_hit * voxel)
         if ti.static(absorbs):
@@ -230,8 +235,10 @@ def glass_layer(env: ti.template(), d, p, n, rim, acc, trans):
     c = ti.max(-n.dot(d), 1e-3)
     r = schlick(c, GLASS_RATIO)
     r = 2.0 * r / (1.0 + r)  # two interfaces of a thin pane
-    if rim:
+    if rim == 1:
         r = ti.max(r, 0.55)
+    elif rim == BASE:  # the base lies on the table: one interface, seen through the wall
+        r = schlick(1.0, GLASS_RATIO)
     acc += trans * r * env_lookup(env, reflect(d, n))
     keep = (1.0 - r) * ti.exp(-GLASS_ABSORB * GLASS_WALL / c)
     trans = trans * keep * ti.Vector(GLASS_TINT)
@@ -268,7 +275,7 @@ def container_hits(o, d, kind, cpos, cyaw, crad, cheight, csize):
             if t > 0.0 and q.x * q.x + q.z * q.z <= crad * crad:
                 ts[2] = t
                 ns[2, 1] = -1.0
-                rims[2] = ti.select(q.x * q.x + q.z * q.z > (crad - RIM) * (crad - RIM), 1, 0)
+                rims[2] = BASE
     elif kind == KIND_BOX:
         cy = ti.cos(cyaw)
         sy = ti.sin(cyaw)
@@ -443,8 +450,11 @@ def trace(out: U3, bg: V2, env: V3, shadow: S2, dens: F1, grad: V1, occ: B1, tmi
     for y, x in ti.ndrange((rect[1], rect[3]), (rect[0], rect[2])):
         d = safe_dir(camera_ray(x, y, w, h, fwd, right, up, tan_half))
         col = bg[y, x]
-        if n_shadow > 0 and d.y < 0.0 and eye.y > table_y:  # the baked table, shadowed
-            col = col * shadow_at(shadow, fp, n_shadow, eye + (table_y - eye.y) / d.y * d)
+        t_table = INF  # metres: the table top hides whatever lies below it
+        if fp[FP_TABLE_ON] > 0.5 and d.y < 0.0 and eye.y > table_y:
+            t_table = (table_y - eye.y) / d.y
+            if n_shadow > 0:  # the baked table, shadowed
+                col = col * shadow_at(shadow, fp, n_shadow, eye + t_table * d)
         t_water = INF  # metres
         if has_fluid:
             ov = (eye - origin) / voxel
@@ -452,7 +462,7 @@ def trace(out: U3, bg: V2, env: V3, shadow: S2, dens: F1, grad: V1, occ: B1, tmi
             t0, t1 = box_span(ov, d, hi)
             tile = (y // TILE) * ((w + TILE - 1) // TILE) + x // TILE
             t0 = ti.max(t0, ti.bit_cast(tmin[tile], ti.f32) / voxel)
-            t1 = ti.min(t1, ti.bit_cast(tmax[tile], ti.f32) / voxel)
+            t1 = ti.min(t1, ti.min(ti.bit_cast(tmax[tile], ti.f32), t_table) / voxel)
             if t0 < t1:
                 found, th = march(dens, occ, ov, d, t0, t1, dims, blocks, iso, step, nbisect, False)
                 if found:
@@ -461,7 +471,8 @@ def trace(out: U3, bg: V2, env: V3, shadow: S2, dens: F1, grad: V1, occ: B1, tmi
                                       iso, step, nbisect, origin, voxel, absorption, two_surface, absorbs)
         if ti.static(container):
             if kind != KIND_NONE:
-                col = composite_container(env, eye, d, col, t_water, kind, cpos, cyaw, crad, cheight, csize)
+                t_limit = ti.min(t_water, t_table * 1.0001)  # a base standing on the table still shows
+                col = composite_container(env, eye, d, col, t_limit, kind, cpos, cyaw, crad, cheight, csize)
         for c in ti.static(range(3)):
             out[y, x, c] = ti.cast(ti.min(ti.max(col[c], 0.0), 1.0) * 255.0 + 0.5, ti.u8)
 

@@ -17,7 +17,12 @@ def test_defaults_and_values():
     assert rc.camera.fov == 45.0 and rc.camera.position == (0.0, 0.3, 0.5)
     d = RenderConfig.from_scene({})
     assert (d.width, d.height, d.refraction, d.absorbs) == (640, 360, "two_surface", False)
-    assert d.environment.kind == "procedural"
+    assert d.environment.kind == "studio" and d.environment.has_table and d.camera.follow == "none"
+    st = RenderConfig.from_scene({"environment": {"kind": "studio", "table_height": 0.02, "tile": 0.05,
+                                                  "shadow": 0.3}, "camera": {"follow": "water"}})
+    assert (st.environment.table_height, st.environment.tile, st.environment.shadow) == (0.02, 0.05, 0.3)
+    assert st.camera.follow == "water"
+    assert not RenderConfig.from_scene({"environment": {"kind": "procedural"}}).environment.has_table
 
 
 @pytest.mark.parametrize("scene, key", [
@@ -43,6 +48,10 @@ def test_defaults_and_values():
     ({"environment": {"kind": "equirect"}}, "environment.file"),
     ({"environment": {"kind": "equirect", "file": "nowhere.jpg"}}, "environment.file"),
     ({"environment": {"sun_direction": [0, 0, 0]}}, "environment.sun_direction"),
+    ({"environment": {"tile": 0}}, "environment.tile"),
+    ({"environment": {"shadow": 1.5}}, "environment.shadow"),
+    ({"environment": {"kind": "procedural", "tile": 0.05}}, "environment.kind"),
+    ({"camera": {"follow": "hand"}}, "camera.follow"),
 ])
 def test_errors_name_the_key(scene, key):
     with pytest.raises(RenderConfigError) as e:
