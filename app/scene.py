@@ -17,12 +17,12 @@ Every error is a SceneError naming the file and the key; nothing here starts Tai
 from __future__ import annotations
 
 import copy
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from app.errors import UserError
+from confcheck import Table, check_number
 
 SCENE_DIR = Path(__file__).resolve().parent / "scenes"
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -154,12 +154,7 @@ def _load_document(path: Path, chain: tuple[Path, ...] = ()) -> dict:
 
 
 def _num(path: Path, key: str, v, lo: float, hi: float | None = None) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-        raise SceneError(f"{path}: {key}: expected a number, got {v!r}")
-    if v < lo or (hi is not None and v > hi):
-        rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
-        raise SceneError(f"{path}: {key}: expected a number {rng}, got {v!r}")
-    return float(v)
+    return check_number(v, f"{path}: {key}", lo, hi, error=SceneError)
 
 
 def _check_scene_table(path: Path, doc: dict, scene: Scene) -> None:
@@ -193,44 +188,23 @@ def _check_scene_table(path: Path, doc: dict, scene: Scene) -> None:
 
 
 def _check_kiosk_table(path: Path, doc: dict, scene: Scene) -> None:
-    kt = doc.get("kiosk", {})
+    t = Table(doc.get("kiosk", {}), f"{path}: kiosk", SceneError)
+    t.known(KIOSK_KEYS)
     k = KioskConfig()
-    for key in kt:
-        if key not in KIOSK_KEYS:
-            raise SceneError(f"{path}: kiosk.{key}: unknown key (known: {', '.join(sorted(KIOSK_KEYS))})")
-    rec = kt.get("attract_recording")
-    if rec is not None:
-        if not isinstance(rec, str) or not rec:
-            raise SceneError(f"{path}: kiosk.attract_recording: expected a file path, got {rec!r}")
-        p = Path(rec)
-        if not p.is_absolute():
-            p = REPO_ROOT / p  # bundled recordings are named relative to the project root
-        k.attract_recording = p
-    if "attract_after" in kt:
-        k.attract_after = _num(path, "kiosk.attract_after", kt["attract_after"], 0.0)
-    if "camera_retry" in kt:
-        k.camera_retry = _num(path, "kiosk.camera_retry", kt["camera_retry"], 0.05)
-    if "camera_poll" in kt:
-        k.camera_poll = _num(path, "kiosk.camera_poll", kt["camera_poll"], 0.05)
-    sm = kt.get("slow_motion", "auto")
-    k.slow_motion = None if sm == "auto" else _num(path, "kiosk.slow_motion", sm, 0.01, 1.0)
-    if "min_slow_motion" in kt:
-        k.min_slow_motion = _num(path, "kiosk.min_slow_motion", kt["min_slow_motion"], 0.01, 1.0)
-    hint = kt.get("hint", k.hint)
-    if not isinstance(hint, str):
-        raise SceneError(f"{path}: kiosk.hint: expected a string")
-    k.hint = hint
-    for key in ("container_max_speed", "container_max_accel"):
-        if key in kt:
-            setattr(k, key, _num(path, f"kiosk.{key}", kt[key], 1e-3, 100.0))
-    hands = kt.get("hands", k.hands)
-    if hands not in (1, 2) or isinstance(hands, bool):
-        raise SceneError(f"{path}: kiosk.hands: expected 1 or 2, got {hands!r}")
-    k.hands = hands
-    hud = kt.get("hud", True)
-    if not isinstance(hud, bool):
-        raise SceneError(f"{path}: kiosk.hud: expected true or false, got {hud!r}")
-    k.hud = hud
+    if "attract_recording" in t:
+        p = Path(t.text("attract_recording", "", empty=False))
+        k.attract_recording = p if p.is_absolute() else REPO_ROOT / p  # bundled: relative to the project
+    k.attract_after = t.number("attract_after", k.attract_after, 0.0)
+    k.camera_retry = t.number("camera_retry", k.camera_retry, 0.05)
+    k.camera_poll = t.number("camera_poll", k.camera_poll, 0.05)
+    if t.data.get("slow_motion", "auto") != "auto":
+        k.slow_motion = t.number("slow_motion", 1.0, 0.01, 1.0)
+    k.min_slow_motion = t.number("min_slow_motion", k.min_slow_motion, 0.01, 1.0)
+    k.hint = t.text("hint", k.hint)
+    k.container_max_speed = t.number("container_max_speed", k.container_max_speed, 1e-3, 100.0)
+    k.container_max_accel = t.number("container_max_accel", k.container_max_accel, 1e-3, 100.0)
+    k.hands = t.integer("hands", k.hands, 1, 2)
+    k.hud = t.flag("hud", k.hud)
     scene.kiosk = k
 
 

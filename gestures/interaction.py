@@ -6,11 +6,11 @@ Losing the hand for longer than lost_timeout_s also ends an engagement. Numpy on
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from confcheck import Table
 from gestures.classifiers import GestureClassifier
 from gestures.config import DEFAULT, GestureConfig
 from gestures.types import Control, GestureEvent, HandObservation
@@ -20,19 +20,6 @@ IDLE, ENGAGED, RELEASED = "idle", "engaged", "released"
 
 class MappingError(ValueError):
     """A bad [gestures] table; the message names the key as gestures.<key>."""
-
-
-def _pair(key: str, v) -> tuple[float, float]:
-    if not (isinstance(v, list | tuple) and len(v) == 2 and all(_is_num(a) for a in v)):
-        raise MappingError(f"gestures.{key} must be two numbers [min, max], got {v!r}")
-    lo, hi = float(v[0]), float(v[1])
-    if not lo < hi:
-        raise MappingError(f"gestures.{key} must have min < max, got {v!r}")
-    return lo, hi
-
-
-def _is_num(v) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
 
 
 @dataclass(frozen=True)
@@ -66,32 +53,19 @@ class ControlMapping:
         """Builds a mapping from a scene's [gestures] table; unknown or bad keys raise MappingError."""
         if d is None:
             return cls()
-        if not isinstance(d, dict):
-            raise MappingError("gestures must be a table")
-        known = {f.name for f in fields(cls)}
-        for key in d:
-            if key not in known:
-                raise MappingError(f"gestures.{key} is not a known key (known: {', '.join(sorted(known))})")
-        kw = {}
-        for key in ("x_range", "y_range", "active"):
-            if key in d:
-                kw[key] = _pair(key, d[key])
+        t = Table(d, "gestures", MappingError)
+        t.known(f.name for f in fields(cls))
+        kw = {key: t.pair(key, None) for key in ("x_range", "y_range", "active") if key in t}
         if "active" in kw and not (0.0 <= kw["active"][0] and kw["active"][1] <= 1.0):
-            raise MappingError(f"gestures.active must lie within [0, 1], got {d['active']!r}")
-        if "home" in d:
-            h = d["home"]
-            if not (isinstance(h, list | tuple) and len(h) == 3 and all(_is_num(a) for a in h)):
-                raise MappingError(f"gestures.home must be three numbers [x, y, z], got {h!r}")
-            kw["home"] = tuple(float(a) for a in h)
-        for key in ("z", "max_speed", "force_gain"):
-            if key in d:
-                if not _is_num(d[key]):
-                    raise MappingError(f"gestures.{key} must be a number, got {d[key]!r}")
-                kw[key] = float(d[key])
-        if kw.get("max_speed", 1.0) <= 0:
-            raise MappingError(f"gestures.max_speed must be > 0, got {d['max_speed']!r}")
-        if kw.get("force_gain", 0.0) < 0:
-            raise MappingError(f"gestures.force_gain must be >= 0, got {d['force_gain']!r}")
+            t.fail("active", f"expected [min, max] within [0, 1], got {d['active']!r}")
+        if "home" in t:
+            kw["home"] = t.vector("home", None, 3)
+        if "z" in t:
+            kw["z"] = t.number("z", 0.0)
+        if "max_speed" in t:
+            kw["max_speed"] = t.number("max_speed", 1.0, 0.0, lo_open=True)
+        if "force_gain" in t:
+            kw["force_gain"] = t.number("force_gain", 0.0, 0.0)
         return cls(**kw)
 
     def target(self, palm_center: np.ndarray) -> np.ndarray:

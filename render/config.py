@@ -31,6 +31,8 @@ import math
 import os
 from dataclasses import dataclass, field, replace
 
+from confcheck import Table, is_number
+
 REFRACTION_MODES = ("two_surface", "single")
 ENVIRONMENT_KINDS = ("studio", "procedural", "cubemap", "equirect")
 FOLLOW_MODES = ("none", "water")
@@ -108,59 +110,39 @@ class RenderConfig:
 # --- readers -------------------------------------------------------------------------------------
 
 
+# Thin adapters over the shared table checks (confcheck), raising RenderConfigError.
+
+
 def _section(scene: dict, name: str) -> dict:
-    sec = scene.get(name, {})
-    if not isinstance(sec, dict):
-        raise RenderConfigError(f"{name}: expected a table")
-    return sec
+    return Table.of(scene, name, RenderConfigError).data
 
 
 def _check_known(sec: dict, prefix: str, known: set[str]) -> None:
-    for k in sec:
-        if k not in known:
-            raise RenderConfigError(f"{prefix}.{k}: unknown key (known: {', '.join(sorted(known))})")
+    Table(sec, prefix, RenderConfigError).known(known)
 
 
-def _is_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+_is_number = is_number
 
 
 def _float(sec: dict, key: str, prefix: str, default: float, lo: float, hi: float,
            lo_open: bool = False) -> float:
-    v = sec.get(key, default)
-    ok = _is_number(v) and (v > lo if lo_open else v >= lo) and v <= hi
-    if not ok:
-        lo_txt = f"({lo}" if lo_open else f"[{lo}"
-        raise RenderConfigError(f"{prefix}.{key}: expected a number in {lo_txt}, {hi}], got {v!r}")
-    return float(v)
+    return Table(sec, prefix, RenderConfigError).number(key, default, lo, hi, lo_open=lo_open)
 
 
 def _int(sec: dict, key: str, prefix: str, default: int, lo: int, hi: int) -> int:
-    v = sec.get(key, default)
-    if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
-        raise RenderConfigError(f"{prefix}.{key}: expected an integer in [{lo}, {hi}], got {v!r}")
-    return int(v)
+    return Table(sec, prefix, RenderConfigError).integer(key, default, lo, hi)
 
 
 def _vec3(sec: dict, key: str, prefix: str, default) -> tuple[float, float, float]:
-    v = sec.get(key, default)
-    if not isinstance(v, (list, tuple)) or len(v) != 3 or not all(_is_number(x) for x in v):
-        raise RenderConfigError(f"{prefix}.{key}: expected a list of 3 numbers, got {v!r}")
-    return (float(v[0]), float(v[1]), float(v[2]))
+    return Table(sec, prefix, RenderConfigError).vector(key, default, 3)
 
 
 def _choice(sec: dict, key: str, prefix: str, default: str, options: tuple[str, ...]) -> str:
-    v = sec.get(key, default)
-    if v not in options:
-        raise RenderConfigError(f"{prefix}.{key}: expected one of {', '.join(options)}, got {v!r}")
-    return v
+    return Table(sec, prefix, RenderConfigError).choice(key, default, options)
 
 
 def _bool(sec: dict, key: str, prefix: str, default: bool) -> bool:
-    v = sec.get(key, default)
-    if not isinstance(v, bool):
-        raise RenderConfigError(f"{prefix}.{key}: expected true or false, got {v!r}")
-    return v
+    return Table(sec, prefix, RenderConfigError).flag(key, default)
 
 
 def _read_render(rc: RenderConfig, s: dict) -> None:
