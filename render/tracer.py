@@ -318,6 +318,8 @@ def container_hits(o, d, kind, cpos, cyaw, crad, cheight, csize):
                         for k in ti.static(range(3)):
                             if k != ax and half[k] - ti.abs(q[k]) < RIM:
                                 edge = 1
+                        if ax == 1:  # the floor: on the table, like the glass's base
+                            edge = BASE
                         rims[s] = edge
     return ts, ns, rims
 

@@ -35,9 +35,10 @@ def two_drops(spacing: float = 0.006) -> np.ndarray:
 
 
 def config(width: int = 160, height: int = 90, position=(0.0, 0.1, 0.3), target=(0.0, 0.1, 0.0),
-           fov: float = 30.0, **render) -> RenderConfig:
-    rc = RenderConfig(width=width, height=height, camera=CameraConfig(position, target, fov),
-                      environment=EnvironmentConfig(resolution=256))
+           fov: float = 30.0, env: str = "procedural", follow: str = "none", **render) -> RenderConfig:
+    """A small view; env "studio" puts the table top at y = 0."""
+    rc = RenderConfig(width=width, height=height, camera=CameraConfig(position, target, fov, follow),
+                      environment=EnvironmentConfig(kind=env, resolution=256))
     for k, v in render.items():
         setattr(rc, k, v)
     return rc

@@ -143,19 +143,26 @@ def test_bad_shapes_and_containers_rejected(glass):
 
 
 def _golden_scenes():
-    """name -> (renderer config, positions, container)."""
+    """name -> (renderer config, positions, container): fixed particle sets on the studio set."""
+    tint = (8.0, 2.5, 1.2)
     return {
         "glass": (S.config(160, 90, position=(0.0, 0.16, 0.36), target=(0.0, 0.06, 0.0), fov=40.0,
-                           absorption=(3.0, 1.0, 0.5)),
+                           env="studio", absorption=tint),
                   np.concatenate([S.cylinder(0.055, 0.07, SPACING),
                                   S.ball((0.01, 0.11, 0.0), 0.012, SPACING)]), S.GLASS),
         "drops": (S.config(160, 90, position=(0.1, 0.2, 0.3), target=(0.0, 0.08, 0.0), fov=40.0,
-                           refraction="single"),
-                  S.two_drops(SPACING), S.BOX),
+                           env="studio", refraction="single", absorption=tint),
+                  S.two_drops(SPACING) + np.float32([0.0, -0.05, 0.0]), S.BOX),
+        "ball": (S.config(160, 90, position=(0.0, 0.12, 0.3), target=(0.0, 0.1, 0.0), fov=35.0,
+                          env="studio", absorption=tint),
+                 S.ball((0.0, 0.1, 0.0), 0.04, SPACING), None),
+        "sky": (S.config(160, 90, position=(0.1, 0.2, 0.3), target=(0.0, 0.08, 0.0), fov=40.0,
+                         refraction="single"),
+                S.two_drops(SPACING), S.BOX),
     }
 
 
-@pytest.mark.parametrize("name", ["glass", "drops"])
+@pytest.mark.parametrize("name", ["glass", "drops", "ball", "sky"])
 def test_golden_images(name):
     rc, pos, container = _golden_scenes()[name]
     img = Renderer(rc, SPACING).frame(pos, container)
