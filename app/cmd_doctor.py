@@ -90,6 +90,7 @@ def check_backend(c: Checks) -> None:
 def check_cameras(c: Checks, count: int) -> None:
     import cv2
 
+    settings = _camera_settings()
     found = []
     for i in range(max(count, 0)):
         if not os.path.exists(f"/dev/video{i}") and sys.platform.startswith("linux"):
@@ -97,12 +98,35 @@ def check_cameras(c: Checks, count: int) -> None:
         cap = cv2.VideoCapture(i)
         try:
             ok, img = cap.read() if cap.isOpened() else (False, None)
+            if ok and img is not None:
+                found.append(f"webcam:{i} {img.shape[1]}x{img.shape[0]} ({_exposure_line(cap, settings)})")
         finally:
             cap.release()
-        if ok and img is not None:
-            found.append(f"webcam:{i} {img.shape[1]}x{img.shape[0]}")
     c.add("camera", bool(found), ", ".join(found) if found else "none opened",
           "plug in a USB camera; without one `run` plays the bundled recording", essential=False)
+
+
+def _camera_settings():
+    """The default scene's camera keys ([gestures] camera_exposure_ms, camera_gain, camera_size)."""
+    from gestures.camera import CameraSettings, CameraSettingsError
+
+    try:
+        table = scenes.load(scenes.DEFAULT_SCENE, check_parts=False).data.get("gestures")
+        return CameraSettings.from_dict(table)
+    except (CameraSettingsError, Exception):  # noqa: BLE001 - a bad scene is reported by check_scenes
+        return CameraSettings()
+
+
+def _exposure_line(cap, settings) -> str:
+    """What the camera reports for exposure and gain, and what it made of the scene's settings:
+    a long auto-exposure in a dim hall blurs a waving hand (README, kiosk set-up)."""
+    from gestures import camera
+
+    before = camera.report(cap)
+    line = f"exposure {before['auto_exposure']} {before['exposure']}, gain {before['gain']}"
+    fixed = settings.exposure_ms is not None or settings.gain is not None
+    applied = camera.apply(cap, settings) if fixed else []
+    return line + "".join(f"; scene {a}" for a in applied)
 
 
 def check_display(c: Checks) -> None:

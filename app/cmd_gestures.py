@@ -2,8 +2,9 @@
 
 With --json, stdout carries one JSON object per recognised gesture and nothing else:
 {"t": 1.23, "frame": 37, "gesture": "wave", "state": "engaged"}; logs go to stderr.
-`waterdrop gestures --report` runs the labelled clip set of the shared media and prints
-per-clip results, precision/recall and latency (--json: one summary object).
+`waterdrop gestures --report` generates the near / far / dim / noisy sets from the shared media
+(gestures/tuning.py), tracks them with the signer clips as negatives and prints precision, recall,
+false events and latency per set (--json: one object); `--labelled` runs the fixed labelled set.
 """
 
 from __future__ import annotations
@@ -25,12 +26,24 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="one JSON object per event on stdout, nothing else")
     p.add_argument("--frames", type=int, default=None, help="stop after N frames")
     p.add_argument("--report", action="store_true",
-                   help="evaluate on the labelled clips of the shared media (precision, recall, latency)")
-    p.add_argument("--all", action="store_true", help="with --report: also list the unlabelled clips")
-    p.add_argument("--workers", type=int, default=1,
+                   help="evaluate on generated near/far/dim/noisy sets and the signer clips: "
+                        "precision, recall, false events and latency per set")
+    p.add_argument("--sets", default="near,far,dim,noisy",
+                   help="with --report: comma-separated sets (near, far, dim, noisy)")
+    p.add_argument("--seed", type=int, default=3, help="with --report: the seed the sets are drawn from")
+    p.add_argument("--clips", type=int, default=9, help="with --report: clips per set")
+    p.add_argument("--tracker", choices=("zoom", "plain"), default="zoom",
+                   help="with --report: zoom (the small-hand finder, default) or plain "
+                        "(one landmarker at 640 wide)")
+    p.add_argument("--no-signers", action="store_true", help="with --report: leave out the signer negatives")
+    p.add_argument("--details", action="store_true", help="with --report: list every clip that went wrong")
+    p.add_argument("--labelled", action="store_true",
+                   help="with --report: the fixed labelled clip set instead (composites, derived, real push)")
+    p.add_argument("--all", action="store_true", help="with --labelled: also list the unlabelled clips")
+    p.add_argument("--workers", type=int, default=2,
                    help="with --report: clips in parallel processes (ms/frame then includes contention)")
     p.add_argument("--heldout", action="store_true",
-                   help="with --report: add the held-out composited clips (not used for tuning)")
+                   help="with --labelled: add the held-out composited clips (not used for tuning)")
     p.set_defaults(func=_run)
 
 
@@ -97,6 +110,39 @@ def _report(args) -> int:
     media = evaluate.media_dir()
     if media is None:
         raise UserError("shared media not found: set WATERDROP_MEDIA or put it at ../shared/media")
+    if args.labelled:
+        return _labelled_report(args, media)
+    from gestures import tuning, tuning_eval
+
+    sets = [s.strip() for s in args.sets.split(",") if s.strip()]
+    unknown = [s for s in sets if s not in tuning.SETS]
+    if unknown or not sets:
+        known = ", ".join(tuning.SETS)
+        raise UserError(f"--sets: unknown set {', '.join(unknown) or '(none)'} (known: {known})")
+    if args.clips <= 0:
+        raise UserError("--clips must be a positive number")
+    t0 = time.perf_counter()
+    tracked = tuning_eval.track_sets(sets, [args.seed], args.clips, media, args.tracker,
+                                     signers=not args.no_signers, workers=max(args.workers, 1))
+    rep = tuning_eval.report(tracked)
+    log.info("report: %d clips in %.0f s (tracked landmarks cached in %s)",
+             sum(len(v) for v in tracked.values()), time.perf_counter() - t0, tuning_eval.cache_dir())
+    if args.json:
+        out = {"seed": args.seed, "tracker": args.tracker, "sets": {}}
+        for s, row in rep.items():
+            row = dict(row)
+            row["per_clip"] = [r.to_dict() for r in row["per_clip"]]
+            out["sets"][s] = row
+        print(json.dumps(out))
+    else:
+        print(f"seed {args.seed}, tracker {args.tracker}, {args.clips} clips per set")
+        print(tuning_eval.format_table(rep, details=args.details))
+    return 0
+
+
+def _labelled_report(args, media) -> int:
+    from gestures import evaluate
+
     results = evaluate.evaluate(media, unlabelled=args.all, heldout=args.heldout,
                                 workers=max(args.workers, 1))
     if args.json:

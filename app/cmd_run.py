@@ -131,7 +131,7 @@ def pacer_for(sc, args, live: bool, fps: float):
 def _run(args) -> int:
     setup_log_file(args.log)
     window = _check_outputs(args)
-    scenes.load(args.scene)  # a bad scene fails before anything starts
+    wiring.configure_camera(scenes.load(args.scene))  # a bad scene fails before anything starts
     spec, wait = camera_plan(args.source, window=window, fullscreen=args.fullscreen)
     first = None if wait else wiring.open_source(spec, check=True)
     live = wait or bool(getattr(first, "is_live", False))

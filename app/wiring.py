@@ -142,6 +142,15 @@ def needs_tracker(spec: str) -> bool:
     return not spec.lower().endswith(".jsonl")
 
 
+def configure_camera(scene) -> None:
+    """Capture size, exposure and gain from the scene's [gestures] camera keys, for every camera
+    opened from now on (see gestures/camera.py)."""
+    from gestures.camera import CameraSettings
+    from gestures.sources import configure_cameras
+
+    configure_cameras(CameraSettings.from_dict(scene.data.get("gestures")))
+
+
 def make_tracker(hands: int = 2):
     from gestures.tracker import HandTracker
 

@@ -31,7 +31,7 @@ class GestureConfig:
     wave_min_swing: float = 0.5
     wave_min_hz: float = 0.7
     wave_max_hz: float = 3.0
-    wave_max_vertical_ratio: float = 0.8
+    wave_max_vertical_ratio: float = 0.6
     wave_min_open_fraction: float = 0.6
     wave_end_s: float = 1.0
     # Push: palm width grows by >= push_min_growth within push_window_s while the palm centre moves

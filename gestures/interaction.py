@@ -11,6 +11,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from confcheck import Table
+from gestures import camera
 from gestures.classifiers import GestureClassifier
 from gestures.config import DEFAULT, GestureConfig
 from gestures.types import Control, GestureEvent, HandObservation
@@ -54,7 +55,11 @@ class ControlMapping:
         if d is None:
             return cls()
         t = Table(d, "gestures", MappingError)
-        t.known(f.name for f in fields(cls))
+        t.known({f.name for f in fields(cls)} | set(camera.KEYS))
+        try:
+            camera.CameraSettings.from_dict(d)  # the camera keys are read by the source; checked here
+        except camera.CameraSettingsError as e:
+            raise MappingError(str(e)) from None
         kw = {key: t.pair(key, None) for key in ("x_range", "y_range", "active") if key in t}
         if "active" in kw and not (0.0 <= kw["active"][0] and kw["active"][1] <= 1.0):
             t.fail("active", f"expected [min, max] within [0, 1], got {d['active']!r}")

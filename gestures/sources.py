@@ -14,10 +14,13 @@ import logging
 import threading
 import time
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
+from gestures import camera
+from gestures.camera import CameraSettings
 from gestures.recording import iter_recording
 from gestures.types import Frame
 
@@ -108,12 +111,17 @@ class WebcamSource(Source):
 
     is_live = True
 
-    def __init__(self, index: int, width: int = 640, height: int = 480, *, stale_s: float = 2.0,
-                 same_frames: int = 60, capture=None) -> None:
+    def __init__(self, index: int, width: int | None = None, height: int | None = None, *,
+                 stale_s: float = 2.0, same_frames: int = 60, capture=None,
+                 settings: CameraSettings | None = None) -> None:
         """stale_s: no new frame for this long means reconnect; same_frames: that many identical
         frames in a row count as no new frame. capture: factory(index) -> a cv2.VideoCapture-like
-        object (tests)."""
-        self.index, self._want = index, (width, height)
+        object (tests). settings: size, exposure and gain, applied at every (re)open (default:
+        those given to configure_cameras, else 640x480 and the camera's own exposure)."""
+        settings = settings or _camera_defaults
+        if width or height:
+            settings = replace(settings, size=(width or settings.size[0], height or settings.size[1]))
+        self.index, self.settings = index, settings
         self.name = f"webcam:{index}"
         self.stale_s, self.same_frames = stale_s, same_frames
         self._capture = capture
@@ -139,8 +147,8 @@ class WebcamSource(Source):
         if not cap.isOpened():
             raise SourceError(f"cannot open camera {self.index} (none attached, or busy)")
         cap.set(cv2.CAP_PROP_BUFFERSIZE, 1)
-        cap.set(cv2.CAP_PROP_FRAME_WIDTH, self._want[0])
-        cap.set(cv2.CAP_PROP_FRAME_HEIGHT, self._want[1])
+        for line in camera.apply(cap, self.settings):
+            log.info("camera %d: %s", self.index, line)
         fps = float(cap.get(cv2.CAP_PROP_FPS) or 0.0)
         self.fps = fps if 1.0 <= fps <= 240.0 else 30.0
         return cap
@@ -194,6 +202,15 @@ class WebcamSource(Source):
             self._lock.notify_all()
         self._thread.join(timeout=2.0)
         self._cap.release()
+
+
+_camera_defaults = CameraSettings()
+
+
+def configure_cameras(settings: CameraSettings) -> None:
+    """Size, exposure and gain for every camera opened from now on (a scene's [gestures] keys)."""
+    global _camera_defaults
+    _camera_defaults = settings
 
 
 class ArraySource(Source):
