@@ -14,7 +14,7 @@ import sys
 
 from app.errors import UserError
 
-COMMANDS = ["run", "record", "gestures", "render", "validate", "bench", "doctor"]
+COMMANDS = ["run", "record", "gestures", "render", "soak", "validate", "bench", "doctor"]
 
 
 class _Parser(argparse.ArgumentParser):

@@ -457,3 +457,35 @@ class RealtimeSource:
 
     def close(self) -> None:
         self._src.close()
+
+
+class LoopingSource:
+    """A file source played over and over (the soak test): each pass starts one frame after the
+    last one ended, so times and indices keep increasing and the loop sees one long visit."""
+
+    is_live = False
+
+    def __init__(self, open_file: Callable[[], object]) -> None:
+        self._open = open_file
+        self._src = open_file()
+        self.fps = float(getattr(self._src, "fps", 30.0) or 30.0)
+        self.size = getattr(self._src, "size", None)
+        self.passes = 0
+
+    def __iter__(self):
+        offset, index = 0.0, 0
+        while True:
+            last = None
+            for f in self._src:
+                last = f.t
+                yield Frame(index=index, t=offset + f.t, image=f.image, hands=f.hands)
+                index += 1
+            if last is None:
+                return  # an empty pass would loop for ever
+            offset += last + 1.0 / self.fps
+            self._src.close()
+            self._src = self._open()
+            self.passes += 1
+
+    def close(self) -> None:
+        self._src.close()

@@ -360,9 +360,10 @@ class Kiosk:
                 self.show_hud = not self.show_hud
         return quit_asked
 
-    def run(self, frames: int | None = None) -> Summary:
+    def run(self, frames: int | None = None, until: Callable[[], bool] | None = None) -> Summary:
+        """Steps until the source ends, `frames` frames are out, or `until()` says stop."""
         try:
-            while frames is None or self.summary.frames < frames:
+            while (frames is None or self.summary.frames < frames) and not (until and until()):
                 if not self.step():
                     break
         except KeyboardInterrupt:

@@ -1,0 +1,121 @@
+"""The soak test: its trend arithmetic on made-up samples (a leak, a slowdown, noise, too short a
+run), the sampler on a manual clock, the looping source, and a short real run of the command."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from app_fakes import Clock
+
+from app import soak
+from app.feed import LoopingSource
+from gestures.types import Frame
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _samples(minutes: float, every: float, rss, ms, seed: int = 0) -> list[soak.Sample]:
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(1, int(minutes * 60 / every) + 1):
+        t = k * every
+        out.append(soak.Sample(t, rss(t) + rng.normal(0, 0.05), ms(t) * (1 + rng.normal(0, 0.03)), 30 * k, 0,
+                               k // 7))
+    return out
+
+
+def test_a_steady_hour_passes_and_its_slopes_are_near_zero():
+    s = _samples(60, 60, lambda t: 300.0, lambda t: 50.0)
+    r = soak.analyse(s, 60)
+    assert r["pass"] and r["samples_used"] == 59
+    assert abs(r["rss_slope_mb_per_h"]) < 1.0 and abs(r["frame_ms_drift_pct_per_h"]) < 3.0
+
+
+def test_a_leak_fails_even_in_two_minutes():
+    leak = _samples(2, 10, lambda t: 300.0 + 2.0 * t / 60, lambda t: 50.0)  # 2 MB/min = 120 MB/h
+    r = soak.analyse(leak, 30)
+    assert not r["pass"] and "memory grows" in r["failures"][0]
+    assert r["rss_slope_mb_per_h"] == pytest.approx(120, rel=0.1)
+    # 30 MB over an hour is over the 20 MB/h goal: an hour's samples say so precisely.
+    slow_leak = _samples(60, 60, lambda t: 300.0 + 30.0 * t / 3600, lambda t: 50.0)
+    assert not soak.analyse(slow_leak, 60)["pass"]
+    ok = _samples(60, 60, lambda t: 300.0 + 10.0 * t / 3600, lambda t: 50.0)
+    assert soak.analyse(ok, 60)["pass"]
+
+
+def test_a_slowdown_fails():
+    slower = _samples(60, 60, lambda t: 300.0, lambda t: 50.0 * (1 + 0.25 * t / 3600))  # +25 % an hour
+    r = soak.analyse(slower, 60)
+    assert not r["pass"] and "frame time drifts" in r["failures"][0]
+    assert r["frame_ms_drift_pct_per_h"] == pytest.approx(25, rel=0.25)
+
+
+def test_noise_in_a_short_run_is_not_a_verdict_and_too_few_samples_fail():
+    noisy = _samples(2, 10, lambda t: 300.0, lambda t: 50.0, seed=3)
+    assert soak.analyse(noisy, 30)["pass"]
+    r = soak.analyse(noisy[:3], 25)
+    assert not r["pass"] and "samples after the warm-up" in r["failures"][0]
+
+
+def test_sampler_takes_one_sample_per_period_with_the_mean_frame_time():
+    clock = Clock(10.0)
+    sampler = soak.Sampler(5.0, clock, memory=lambda: 123.0)
+    for n in range(1, 306):
+        clock.sleep(0.1)  # 10 frames a second
+        sampler(n, resets=1 if n > 200 else 0, passes=n // 100)
+    assert [s.t_s for s in sampler.samples] == pytest.approx([5.0 * k for k in range(1, 7)], abs=0.11)
+    assert all(s.frame_ms == pytest.approx(100.0) for s in sampler.samples)
+    assert sampler.samples[-1].resets == 1 and 299 <= sampler.samples[-1].frames <= 301
+
+
+def test_looping_source_keeps_time_and_index_increasing():
+    class Visit:
+        fps = 30.0
+
+        def __init__(self) -> None:
+            self.closed = False
+
+        def __iter__(self):
+            for i in range(5):
+                yield Frame(index=i, t=i / 30, image=None, hands=[])
+
+        def close(self) -> None:
+            self.closed = True
+
+    opened = []
+
+    def open_visit():
+        opened.append(Visit())
+        return opened[-1]
+
+    src = LoopingSource(open_visit)
+    it = iter(src)
+    frames = [next(it) for _ in range(12)]
+    assert [f.index for f in frames] == list(range(12))
+    assert np.allclose(np.diff([f.t for f in frames]), 1 / 30)
+    assert src.passes == 2 and opened[0].closed and opened[1].closed
+
+
+def test_soak_command_writes_its_report_and_plot_and_keeps_earlier_ones(tmp_path):
+    out = tmp_path / "soak.json"
+    r = subprocess.run([sys.executable, "-m", "app", "soak", "--minutes", "0.2", "--sample", "2",
+                        "--warmup", "4", "--size", "64x36", "--out", str(out)], cwd=ROOT, capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-3000:]
+    doc = json.loads(out.read_text())
+    assert doc["format"] == "waterdrop-soak" and doc["frames"] > 20 and doc["resets"] == 0
+    assert len(doc["samples"]) >= 4 and doc["samples_used"] >= 3
+    assert {"rss_slope_mb_per_h", "frame_ms_drift_pct_per_h", "pass", "limits"} <= set(doc)
+    assert all(s["rss_mb"] > 50 for s in doc["samples"])
+    assert out.with_suffix(".png").stat().st_size > 5000
+    # Another run refuses to replace the report without --force: one line, nothing touched.
+    before = out.read_bytes()
+    r = subprocess.run([sys.executable, "-m", "app", "soak", "--minutes", "0.1", "--out", str(out)], cwd=ROOT,
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and r.stderr.strip().startswith("waterdrop: error:") and "exists" in r.stderr
+    assert out.read_bytes() == before
