@@ -94,9 +94,9 @@ def develop(img: np.ndarray, look: dict, rng: np.random.Generator) -> np.ndarray
     if sigma > 0:
         # OpenCV's generator (seeded from rng): ten times faster than numpy's for a whole frame
         cv2.setRNGSeed(int(rng.integers(2**31)))
-        noise = np.empty(img.shape, np.float32)
+        noise = np.empty((img.shape[0], img.size // img.shape[0]), np.float32)  # one channel: every value
         cv2.randn(noise, 0.0, sigma)
-        img = img + noise
+        img = img + noise.reshape(img.shape)
     out = np.clip(img + 0.5, 0, 255).astype(np.uint8)
     q = int(look.get("jpeg", 0))
     if q > 0:

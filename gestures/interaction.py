@@ -94,7 +94,8 @@ class InteractionOutput:
 class Interaction:
     """Follows one visitor's hand, classifies its gestures and drives the state machine.
 
-    Follows the hand that engaged while it is visible; otherwise the largest (nearest) hand.
+    Follows the hand that engaged while it is visible; otherwise the largest (nearest) hand, an
+    open one before a closed one.
     Call update() once per frame with the frame's time and all observed hands.
     """
 
@@ -124,9 +125,15 @@ class Interaction:
             if np.linalg.norm(near.palm_center_px - pc) <= self._reach() * prev.palm_width:
                 if self.state == ENGAGED:
                     return near  # the engaged hand keeps control while visible
-                biggest = max(hands, key=lambda h: h.palm_width)
-                return near if biggest is near or near.palm_width >= 0.8 * biggest.palm_width else biggest
-        return max(hands, key=lambda h: h.palm_width)
+                best = max(hands, key=self._score)
+                return near if best is near or self._score(near) >= 0.8 * self._score(best) else best
+        return max(hands, key=self._score)
+
+    @staticmethod
+    def _score(h: HandObservation) -> float:
+        """Which hand to follow while idle: the nearest (largest), an open one before a fist (only an
+        open hand can wave or push; a passer-by's closed hand must not hide the visitor's)."""
+        return h.palm_width * (1.0 if h.is_open else 0.6)
 
     def update(self, t: float, hands: list[HandObservation] | None,
                frame: int | None = None) -> InteractionOutput:

@@ -26,7 +26,7 @@ from gestures.types import HandObservation
 
 log = logging.getLogger(__name__)
 
-CACHE_VERSION = "1"
+CACHE_VERSION = "2"
 FPS = 30.0
 TRACKERS = ("plain", "zoom")  # plain: one landmarker on a 640-wide picture; zoom: small-hand finder too
 
