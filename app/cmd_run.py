@@ -38,6 +38,8 @@ def register(sub) -> None:
     p.add_argument("--window-size", type=_size, default=(960, 540), metavar="WxH")
     p.add_argument("--realtime", action="store_true",
                    help="play a file source like a camera (wall clock, drops, measured slow motion)")
+    p.add_argument("--loop", action="store_true",
+                   help="play a file source over and over (a demo screen; with --frames, a longer run)")
     p.add_argument("--log", metavar="FILE", help="also log to FILE (rotated at 5 MB, 3 kept)")
     p.add_argument("--json", action="store_true", help="print a summary object on stdout at the end")
     p.add_argument("--save-state", metavar="FILE.npz",
@@ -181,9 +183,12 @@ def camera_plan(source: str, *, window: bool, fullscreen: bool) -> tuple[str, bo
 
 
 def _feed(args, sc, spec: str, first, tracker, *, live: bool, wait: bool):
-    from app.feed import Feed, RealtimeSource
+    from app.feed import Feed, LoopingSource, RealtimeSource
 
     k = sc.kiosk
+    if first is not None and args.loop and not live:
+        first.close()
+        first = LoopingSource(lambda: wiring.open_source(spec))
     pending = [] if first is None else [RealtimeSource(first) if args.realtime else first]
 
     def reopen():

@@ -1,4 +1,5 @@
-"""Where frames go: an mp4 file (OpenCV), a window (Taichi's GUI), or nowhere.
+"""Where frames go: an mp4 file (OpenCV) or a window (Taichi's GUI); with no sink the loop renders
+and shows nothing (the soak test).
 
 Every sink has `write(img) -> list of commands` ("quit", "reset", "hud") and `close()`.
 Images are (H, W, 3) uint8 RGB, as the renderer makes them.
@@ -34,18 +35,6 @@ def check_output_path(path: str | Path, *, force: bool = False, suffixes=(".mp4"
     if not os.access(parent, os.W_OK):
         raise UserError(f"{p}: folder {parent} is not writable")
     return p
-
-
-class NullSink:
-    def __init__(self) -> None:
-        self.frames = 0
-
-    def write(self, img: np.ndarray) -> list[str]:
-        self.frames += 1
-        return []
-
-    def close(self) -> None:
-        pass
 
 
 class VideoSink:
