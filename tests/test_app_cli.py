@@ -125,3 +125,44 @@ def test_doctor_reports_every_check_as_json(tmp_path):
     bad = tmp_path / "missing"
     r2 = cli("doctor", "--out-dir", str(bad), timeout=120)
     assert r2.returncode == 1 and "FAIL  output" in r2.stderr
+
+
+def test_render_progress_is_a_bar_on_a_terminal_and_plain_lines_elsewhere():
+    import io
+
+    from app.cmd_render import Progress
+
+    log = io.StringIO()
+    p = Progress(100, log, every=0.0, tty=False)
+    for n in range(1, 101):
+        p(n)
+    p.end()
+    text = log.getvalue()
+    assert "\r" not in text and text.count("\n") == 100 and "render: 100/100 frames" in text
+    term = io.StringIO()
+    p = Progress(100, term, tty=True)
+    for n in range(1, 101):
+        p(n)
+    p.end()
+    assert term.getvalue().startswith("\rrender [") and term.getvalue().endswith("\n")
+    assert "100/100" in term.getvalue()
+    quiet = io.StringIO()
+    p = Progress(100, quiet, tty=False)  # the default: a line every 5 s, none in a quick run
+    for n in range(1, 101):
+        p(n)
+    p.end()
+    assert quiet.getvalue() == ""
+
+
+def test_which_runs_wait_for_their_camera():
+    from app.cmd_run import camera_plan
+    from app.errors import UserError
+
+    assert camera_plan("auto", window=True, fullscreen=False) == ("webcam:0", True)
+    assert camera_plan("webcam:2", window=True, fullscreen=True) == ("webcam:2", True)
+    assert camera_plan("webcam:2", window=True, fullscreen=False) == ("webcam:2", False)
+    assert camera_plan("clip.mp4", window=True, fullscreen=True) == ("clip.mp4", False)
+    spec, wait = camera_plan("auto", window=False, fullscreen=False)  # headless: camera now, or the visit
+    assert not wait and (spec == "webcam:0" or spec.endswith(".jsonl"))
+    with pytest.raises(UserError, match="webcam:N"):
+        camera_plan("webcam:x", window=True, fullscreen=True)
