@@ -199,15 +199,18 @@ def test_window_under_xvfb_shows_the_water(work, recording, scene_file):
     win = screen[:180, :320].astype(np.float32)
     assert float(win.std()) > 15.0, "the window is blank"
     assert float((win.max(axis=2) < 10).mean()) < 0.1, "the window is mostly black"
-    # What is on screen is one of the rendered frames (the same frames went to the mp4).
+    # What is on screen is one of the rendered frames (the same frames went to the mp4). Both are
+    # blurred first: the mp4's compression of the studio table's checker is not the difference
+    # this looks for.
     cap = cv2.VideoCapture(str(video))
     diffs = []
+    soft = cv2.GaussianBlur(win, (7, 7), 0)
     while True:
         ok, img = cap.read()
         if not ok:
             break
         up = cv2.resize(img, (320, 180), interpolation=cv2.INTER_LINEAR).astype(np.float32)
-        diffs.append(float(np.abs(up - win).mean()))
+        diffs.append(float(np.abs(cv2.GaussianBlur(up, (7, 7), 0) - soft).mean()))
     cap.release()
     assert len(diffs) == 90
     assert min(diffs) < 12.0, f"screen does not match any rendered frame (best mean diff {min(diffs):.1f})"
