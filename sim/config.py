@@ -15,7 +15,8 @@ from sim.errors import ConfigError
 PRESSURE_FORMS = ("accurate", "general")
 EOS_KINDS = ("linear", "tait")
 CONTAINER_KINDS = ("glass", "box", "none")
-CURVATURE_KINDS = ("paper", "normal_divergence")
+SURFACE_TENSION_MODELS = ("stress", "paper")
+SOLVERS = ("wcsph",)
 
 
 @dataclass
@@ -36,6 +37,9 @@ class ContainerConfig:
     height: float = 0.2  # glass wall height (drawn); the walls act up to the world's ceiling
     size: tuple[float, float, float] = (0.2, 0.2, 0.2)  # box inner size
     friction: float = 0.0  # fraction of the tangential velocity removed per wall contact (0: free slip)
+    # Monaghan's alpha between a particle and its mirror at the walls: damps the first layer's
+    # oscillation that the full mirrored wall pressure drives (zero at rest: no pressure shift)
+    damping: float = 0.5
 
 
 @dataclass
@@ -49,8 +53,12 @@ class PhysicsConfig:
     viscosity: float = 0.0  # dynamic viscosity mu (Pa s); 0 compiles it out
     artificial_viscosity: float = 0.0  # Monaghan's alpha (about 0.02-0.25); 0 compiles it out
     surface_tension: float = 0.0  # sigma (N/m); 0 compiles it out
-    surface_threshold: float = 0.1  # |grad rho| above this * rho0 / h marks a surface particle
-    curvature: str = "paper"  # "paper": -lap rho / |grad rho|; "normal_divergence": -div n
+    # below this (in units of 1/h) the colour gradient is bulk noise: no surface there
+    surface_threshold: float = 0.1
+    # "stress": continuum surface stress (sim/effects/surface_tension_stress.py);
+    # "paper": the paper's -lap rho / |grad rho| curvature force
+    surface_tension_model: str = "stress"
+    solver: str = "wcsph"  # the time-step scheme (sim/schemes)
     xsph: float = 0.0  # XSPH epsilon in [0, 1]; 0 compiles it out
     gravity: tuple[float, float, float] = (0.0, -9.81, 0.0)
     dt: float | None = None  # None = "auto"
@@ -147,7 +155,8 @@ def _read_physics(cfg: PhysicsConfig, s: dict) -> None:
     _unknown(s, p, {"pressure", "eos", "stiffness", "tait_gamma", "rest_density", "viscosity",
                     "surface_tension", "surface_threshold", "xsph", "gravity", "dt", "cfl",
                     "max_substeps", "clamp_negative_pressure", "external_force", "deterministic",
-                    "max_neighbours", "accepted_density_error", "artificial_viscosity", "curvature"})
+                    "max_neighbours", "accepted_density_error", "artificial_viscosity",
+                    "surface_tension_model", "solver"})
     cfg.pressure = _choice(s, p, "pressure", cfg.pressure, PRESSURE_FORMS)
     cfg.eos = _choice(s, p, "eos", cfg.eos, EOS_KINDS)
     cfg.stiffness = _num(s, p, "stiffness", cfg.stiffness, 0.0, lo_open=True)
@@ -156,7 +165,9 @@ def _read_physics(cfg: PhysicsConfig, s: dict) -> None:
     cfg.viscosity = _num(s, p, "viscosity", cfg.viscosity, 0.0)
     cfg.artificial_viscosity = _num(s, p, "artificial_viscosity", cfg.artificial_viscosity, 0.0, 1.0)
     cfg.surface_tension = _num(s, p, "surface_tension", cfg.surface_tension, 0.0)
-    cfg.curvature = _choice(s, p, "curvature", cfg.curvature, CURVATURE_KINDS)
+    cfg.surface_tension_model = _choice(s, p, "surface_tension_model", cfg.surface_tension_model,
+                                        SURFACE_TENSION_MODELS)
+    cfg.solver = _choice(s, p, "solver", cfg.solver, SOLVERS)
     cfg.surface_threshold = _num(s, p, "surface_threshold", cfg.surface_threshold, 0.0)
     cfg.xsph = _num(s, p, "xsph", cfg.xsph, 0.0, 1.0)
     cfg.gravity = _vec3(s, p, "gravity", cfg.gravity)
@@ -214,7 +225,7 @@ def _read_fluid(cfg: PhysicsConfig, s: dict) -> None:
 
 def _read_container(cfg: PhysicsConfig, s: dict) -> None:
     p = "container"
-    _unknown(s, p, {"type", "position", "radius", "height", "size", "friction"})
+    _unknown(s, p, {"type", "position", "radius", "height", "size", "friction", "damping"})
     c = ContainerConfig()
     c.kind = _choice(s, p, "type", c.kind, CONTAINER_KINDS)
     c.position = _vec3(s, p, "position", c.position)
@@ -224,6 +235,7 @@ def _read_container(cfg: PhysicsConfig, s: dict) -> None:
     if min(c.size) <= 0:
         raise ConfigError("container.size: every side must be > 0")
     c.friction = _num(s, p, "friction", c.friction, 0.0, 1.0)
+    c.damping = _num(s, p, "damping", c.damping, 0.0, 2.0)
     cfg.container = c
 
 

@@ -1,16 +1,14 @@
 """The fluid: owns the solver's allocation, splits frames into stable substeps, reports.
 
-Time step (reference/validation.md, section 3), with h_s = h / 2 for Mueller's kernels:
-    acoustic CFL  cfl * h_s / (c + v_max)      (v_max includes the container's wall speed)
-    force         0.25 sqrt(h_s / a_max)
-    viscous       0.125 h_s^2 rho0 / mu
-    capillary     0.25 sqrt(rho0 h_s^3 / (2 pi sigma))
+Time step (reference/validation.md, section 3), with h_s = h / 2 for Mueller's kernels: the
+scheme's own limit (WCSPH: the acoustic CFL cfl h_s / (c + v_max), v_max with the container's wall
+speed), the force limit 0.25 sqrt(h_s / a_max), and each unit's (viscous 0.125 h_s^2 rho0 / mu,
+capillary 0.25 sqrt(rho0 h_s^3 / (2 pi sigma))).
 """
 
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
@@ -24,7 +22,6 @@ from sim.state import FluidState
 # Past this the weakly compressible model no longer describes water: a failure, not a result.
 # (A glass teleported by its width in one frame peaks near 2x at the wall it sweeps.)
 MAX_COMPRESSION = 3.0
-PHASES = ("grid", "density", "surface_tension", "forces", "xsph", "integrate")
 
 
 class Fluid:
@@ -37,7 +34,7 @@ class Fluid:
         self.solver = Solver(cfg, self.capacity)
         self.h = cfg.h
         self.spacing = cfg.spacing
-        self.mass = self.solver.mass
+        self.mass = self.solver.P.mass
         self.reset()
         limit, name = self.dt_limit()
         if cfg.dt is not None and cfg.dt > limit:
@@ -48,9 +45,10 @@ class Fluid:
 
     def reset(self) -> None:
         """Back to the scene's initial particles and container pose."""
-        self.timers = dict.fromkeys(PHASES, 0.0)
+        self.timers = dict.fromkeys(self.solver.phases(), 0.0)
         self._pos = tuple(self.cfg.container.position)
         self._yaw = 0.0
+        self._wall_v = (0.0, 0.0, 0.0)
         self.set_particles(self._x0, self._v0)
         self.time = 0.0
         self.steps = 0
@@ -75,21 +73,19 @@ class Fluid:
         self._amax = float(np.linalg.norm(self.cfg.gravity))
         self._rho_max = self.cfg.rest_density
         if self.n:
-            self._step_passes(0.0, density_only=True)
+            self.solver.refresh(self.n)
 
     # --- time step ------------------------------------------------------------------------------
 
     def dt_limit(self, wall_speed: float = 0.0) -> tuple[float, str]:
-        cfg = self.cfg
-        hs = 0.5 * cfg.h
-        limits = {"acoustic CFL": cfg.cfl * hs / (cfg.sound_speed + self._vmax + wall_speed)}
+        own, own_name = self.solver.scheme.dt_limit(self._vmax, wall_speed)
+        limits = {own_name: own}
         if self._amax > 0:
-            limits["force"] = 0.25 * math.sqrt(hs / self._amax)
-        if cfg.viscosity > 0:
-            limits["viscous"] = 0.125 * hs * hs * cfg.rest_density / cfg.viscosity
-        if cfg.surface_tension > 0:
-            sigma = cfg.surface_tension
-            limits["capillary"] = 0.25 * math.sqrt(cfg.rest_density * hs**3 / (2 * math.pi * sigma))
+            limits["force"] = 0.25 * math.sqrt(0.5 * self.cfg.h / self._amax)
+        for u in self.solver.effects:
+            lim = u.dt_limit()
+            if lim is not None:
+                limits[u.limit_name] = lim
         name = min(limits, key=limits.get)
         return limits[name], name
 
@@ -128,10 +124,11 @@ class Fluid:
         if not (frame_interval >= 0 and math.isfinite(frame_interval)):
             raise ValueError(f"advance: frame_interval must be a finite time >= 0, got {frame_interval}")
         s = self.solver
-        if control is not None and self.cfg.external_force:
-            s.set_force(control.force, control.radial_center, control.radial_strength, control.radial_radius)
+        if control is not None:
+            s.control(control)
         pos0, yaw0 = self._pos, self._yaw
         pos1, yaw1 = self._target_pose(control)
+        acc = self._wall_acceleration(pos0, pos1, frame_interval)
         dist = math.dist(pos0, pos1)
         reach = dist + abs(yaw1 - yaw0) * self._container_reach()
         wall_speed = reach / frame_interval if frame_interval > 0 else 0.0
@@ -152,11 +149,8 @@ class Fluid:
             f1 = (done + dt) / frame_interval
             pose = (_lerp(pos0, pos1, f0), yaw0 + (yaw1 - yaw0) * f0,
                     _lerp(pos0, pos1, f1), yaw0 + (yaw1 - yaw0) * f1)
-            if self.profile:
-                s.set_container(*pose, dt)
-                self._step_passes(dt)
-            else:
-                s.substep(self.n, dt, *pose)
+            s.set_container(*pose, dt, acc)
+            s.substep(self.n, dt, self.timers if self.profile else None)
             self._check(dt)
             done += dt
             left = frame_interval - done if k > 1 else 0.0
@@ -174,34 +168,18 @@ class Fluid:
         c = self.cfg.container
         return c.radius if c.kind == "glass" else 0.5 * float(np.linalg.norm(c.size))
 
-    def _step_passes(self, dt: float, density_only: bool = False) -> None:
-        s, n, t = self.solver, self.n, self.timers
-        t0 = time.perf_counter()
-        s.sort(n)
-        t1 = time.perf_counter()
-        s.density(n)
-        t2 = time.perf_counter()
-        t["grid"] += t1 - t0
-        t["density"] += t2 - t1
-        if density_only:
-            return
-        if s.use_st:
-            s.curvature(n)
-        t3 = time.perf_counter()
-        s.forces(n, dt)
-        t4 = time.perf_counter()
-        if s.use_xsph:
-            s.smooth_velocity(n, dt)
-        t5 = time.perf_counter()
-        s.integrate(n, dt)
-        t6 = time.perf_counter()
-        t["surface_tension"] += t3 - t2
-        t["forces"] += t4 - t3
-        t["xsph"] += t5 - t4
-        t["integrate"] += t6 - t5
+    def _wall_acceleration(self, pos0, pos1, frame_interval: float) -> tuple[float, float, float]:
+        """The container's acceleration over the frame (for the walls' pressure): the change of
+        its velocity since the last frame, spread over this one."""
+        if frame_interval <= 0:
+            return (0.0, 0.0, 0.0)
+        v = tuple((b - a) / frame_interval for a, b in zip(pos0, pos1, strict=True))
+        acc = tuple((b - a) / frame_interval for a, b in zip(self._wall_v, v, strict=True))
+        self._wall_v = v
+        return acc
 
     def _check(self, dt: float) -> None:
-        f = self.solver.red.to_numpy()
+        f = self.solver.motion.red.to_numpy()
         bad, out = int(f[3]), int(f[4])
         if bad:
             raise SimError(f"step {self.steps}: {bad} particles have a non-finite position, velocity or "
@@ -226,7 +204,7 @@ class Fluid:
     # --- output ---------------------------------------------------------------------------------
 
     def state(self) -> FluidState:
-        s, n = self.solver, self.n
+        s, n = self.solver.P, self.n
         ids = s.ids.to_numpy()[:n]
         order = np.argsort(ids, kind="stable")
 
@@ -244,7 +222,7 @@ class Fluid:
     def stats(self) -> dict:
         """Last frame's substeps and dt (and what limited it), max speed, density error, neighbour
         overflow, time, steps; timers_ms per phase accumulate while `profile` is True."""
-        rho = self.solver.rho.to_numpy()[: self.n] / self.cfg.rest_density
+        rho = self.solver.P.rho.to_numpy()[: self.n] / self.cfg.rest_density
         return {
             **self._last,
             "max_speed": self._vmax,
@@ -255,6 +233,7 @@ class Fluid:
             "steps": self.steps,
             "particles": self.n,
             "timers_ms": {k: 1000.0 * v for k, v in self.timers.items()},
+            **self.solver.scheme.stats(),
         }
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from sim.kernels import Coefficients, lattice_gradient_factor, poly6_np, spiky_grad_mag_np, visc_lap_np
-from sim.walls import wall_density_fraction_np
+from sim.wall_tables import plane_share
 
 H = 0.04
 
@@ -45,8 +45,8 @@ def test_viscosity_laplacian_is_positive_inside_and_zero_outside():
 
 
 def test_wall_fraction_is_half_at_the_wall_and_matches_the_integral():
-    assert wall_density_fraction_np(0.0) == pytest.approx(0.5)
-    assert wall_density_fraction_np(1.0) == pytest.approx(0.0, abs=1e-12)
+    assert plane_share(0.0, H) == pytest.approx(0.5)
+    assert plane_share(1.0, H) == pytest.approx(0.0, abs=1e-12)
     # numeric: kernel mass beyond a plane at distance 0.3 h
     n = 120
     ax = (np.arange(n) + 0.5) / n * 2 * H - H
@@ -54,7 +54,7 @@ def test_wall_fraction_is_half_at_the_wall_and_matches_the_integral():
     r = np.sqrt(x * x + y * y + z * z)
     cell = (2 * H / n) ** 3
     beyond = (poly6_np(r, H) * (y > 0.3 * H)).sum() * cell
-    assert wall_density_fraction_np(0.3) == pytest.approx(beyond, rel=2e-3)
+    assert plane_share(0.3, H) == pytest.approx(beyond, rel=2e-3)
 
 
 def test_lattice_gradient_factor_is_close_to_one():

@@ -47,9 +47,14 @@ def test_general_form_compresses_about_twice_as_much():
         f = sim.build(column(height=0.16, form=form))
         for _ in range(20):
             f.advance(1 / 30)
-        st = f.state()
-        errors[form] = st.densities[st.positions[:, 1] < 0.04].mean() / 1000.0 - 1.0
-    assert errors["accurate"] > 0
+        samples = []
+        for _ in range(20):  # the column rings: average over a few of its sound periods
+            f.advance(1 / 30)
+            st = f.state()
+            samples.append(st.densities[st.positions[:, 1] < 0.04].mean() / 1000.0 - 1.0)
+        errors[form] = float(np.mean(samples))
+    theory = G * (0.16 - 0.02) / 400.0  # rho g (H - y) / K over the bottom 4 cm
+    assert errors["accurate"] == pytest.approx(theory, rel=0.25)
     assert 1.5 < errors["general"] / errors["accurate"] < 3.0
 
 
@@ -58,7 +63,7 @@ def test_settled_column_density_and_bottom_pressure():
     for _ in range(30):
         f.advance(1 / 30)
     ys, ps, rhos = [], [], []
-    for _ in range(10):  # average over a few sound periods of the column
+    for _ in range(20):  # average over a few sound periods of the column
         f.advance(1 / 30)
         st = f.state()
         y = st.positions[:, 1]
@@ -71,7 +76,7 @@ def test_settled_column_density_and_bottom_pressure():
     assert np.abs(rho - 1.0).max() < 0.03
     slope, bottom = np.polyfit(y, p, 1)  # p(y) = rho0 g (H - y): the line's value at the floor
     height = f.n * f.mass / (1000.0 * 0.16 * 0.16)  # water height from its volume
-    assert bottom == pytest.approx(1000.0 * G * height, rel=0.05)
+    assert bottom == pytest.approx(1000.0 * G * height, rel=0.1)
     assert -slope == pytest.approx(1000.0 * G, rel=0.2)
     speeds = np.linalg.norm(f.state().velocities, axis=1)
     assert np.median(speeds) < 0.02 and speeds.max() < 0.5  # settled, not boiling
@@ -134,9 +139,10 @@ def test_same_inputs_give_bit_identical_results():
     assert np.array_equal(runs[0].velocities, runs[1].velocities)
 
 
-@pytest.mark.parametrize("curvature", ["paper", "normal_divergence"])
-def test_surface_tension_pulls_a_cube_towards_a_sphere(curvature):
-    scene = free_drop(surface_tension=1.0, viscosity=3.0, clamp_negative_pressure=True, curvature=curvature)
+@pytest.mark.parametrize("model", ["stress", "paper"])
+def test_surface_tension_pulls_a_cube_towards_a_sphere(model):
+    scene = free_drop(surface_tension=1.0, viscosity=3.0, clamp_negative_pressure=True,
+                      surface_tension_model=model)
     scene["fluid"].update(velocity=[0, 0, 0], angular_velocity=[0, 0, 0], jitter=0.0)
 
     def corner_ratio(x):

@@ -177,10 +177,10 @@ def test_physics_overrides_apply_on_top():
 
     sc = {"physics": {"pressure": "general"}, "fluid": {}}
     assert common.with_overrides(sc) is sc
-    common.PHYSICS_OVERRIDES["curvature"] = "normal_divergence"
+    common.PHYSICS_OVERRIDES["surface_tension_model"] = "paper"
     try:
         out = common.with_overrides(sc)
     finally:
         common.PHYSICS_OVERRIDES.clear()
-    assert out["physics"] == {"pressure": "general", "curvature": "normal_divergence"}
+    assert out["physics"] == {"pressure": "general", "surface_tension_model": "paper"}
     assert sc["physics"] == {"pressure": "general"}

@@ -11,6 +11,6 @@ of stiff and extreme set-ups; `report` writes the markdown table and the plots.
 
 CASES = ("dam_break", "drop_oscillation", "laplace_pressure", "hydrostatic", "momentum", "cube_to_sphere")
 VARIANTS = ("accurate", "general")
-# the surface-tension cases also run the accurate form with sim's other curvature estimate
+# the surface-tension cases also run the accurate form with the paper's curvature force
 SURFACE_CASES = ("drop_oscillation", "laplace_pressure", "cube_to_sphere")
-EXTRA_CURVATURE = "normal_divergence"
+EXTRA_CURVATURE = "paper"

@@ -12,7 +12,7 @@ import numpy as np
 G = 9.81
 
 # physics keys every scene of this process gets on top of its own (a job sets them, e.g.
-# {"curvature": "normal_divergence"} for the surface-tension cases' extra variant)
+# {"surface_tension_model": "paper"} for the surface-tension cases' extra variant)
 PHYSICS_OVERRIDES: dict = {}
 
 

@@ -21,7 +21,7 @@ REPO = Path(__file__).resolve().parents[2]
 
 def run_job(spec: dict) -> dict:
     """Run a job in this process. spec: {"kind": "case", "case", "level", "variant",
-    "curvature" (optional sim physics.curvature)} or {"kind": "stability", "entry", "quick"}."""
+    "curvature" (optional sim physics.surface_tension_model)} or {"kind": "stability", "entry", "quick"}."""
     if spec["kind"] == "case":
         from app.validation import common
 
@@ -29,7 +29,7 @@ def run_job(spec: dict) -> dict:
         curv = spec.get("curvature")
         common.PHYSICS_OVERRIDES.clear()
         if curv:
-            common.PHYSICS_OVERRIDES["curvature"] = curv
+            common.PHYSICS_OVERRIDES["surface_tension_model"] = curv
         try:
             r = mod.run(spec["level"], spec["variant"])
         finally:

@@ -112,10 +112,10 @@ def markdown(result: dict) -> str:
                      f"{_fmt(a.get('wall_s'), '{:.1f}')} | {_fmt(g.get('wall_s'), '{:.1f}')} |")
     extra = [r for r in result["cases"] if r["variant"] not in VARIANTS]
     if extra:
-        lines += ["", "## Other curvature estimate (accurate pressure form)", "",
-                  "`physics.curvature = \"normal_divergence\"` against the paper's -lap(rho)/|grad rho|, "
-                  "same levels:", "",
-                  "| case | particles | error paper | error normal_divergence | details normal_divergence |",
+        lines += ["", "## The paper's curvature force (accurate pressure form)", "",
+                  "`physics.surface_tension_model = \"paper\"` (-lap(rho)/|grad rho|) against the default "
+                  "surface stress, same levels:", "",
+                  "| case | particles | error stress | error paper | details paper |",
                   "|---|---|---|---|---|"]
         for r in extra:
             base = [q for q in result["cases"] if q["case"] == r["case"] and q["variant"] == "accurate"

@@ -1,0 +1,34 @@
+"""Weakly compressible SPH (the paper's scheme, section 3.3): per substep rebuild the grid ->
+density -> pressure from the equation of state -> the units' preparations (e.g. the colour
+gradient) -> all forces -> velocities -> the units' corrections (XSPH) -> positions and collision.
+Explicit: the time step is held to the acoustic CFL, cfl h_s / (c + v_max)."""
+
+from __future__ import annotations
+
+from sim.config import PhysicsConfig
+from sim.forces import ForcePass
+from sim.pressure import StatePressure
+from sim.schemes import Passes
+
+
+class WCSPH:
+    def __init__(self, cfg: PhysicsConfig, particles, walls, effects: list, motion):
+        self.cfg = cfg
+        self.pressure = StatePressure(cfg, particles, walls)
+        self.forces = ForcePass(particles, [self.pressure, *effects])
+        prepare = [(u.phase, u.prepare) for u in effects if hasattr(u, "prepare")]
+        correct = [(u.phase, u.correct) for u in effects if hasattr(u, "correct")]
+        density = [("density", particles.density), ("density", self.pressure.eos)]
+        if walls.active:
+            density.append(("density", self.pressure.wall_pressure))
+        self.refresh = Passes(density, sort=True)
+        self.stages = [Passes([*density, *prepare, ("forces", self.forces.run), ("integrate", motion.kick),
+                               *correct, ("integrate", motion.drift), ("integrate", motion.reduce)],
+                              sort=True)]
+
+    def dt_limit(self, v_max: float, wall_speed: float) -> tuple[float, str]:
+        cfg = self.cfg
+        return cfg.cfl * 0.5 * cfg.h / (cfg.sound_speed + v_max + wall_speed), "acoustic CFL"
+
+    def stats(self) -> dict:
+        return {}
