@@ -120,7 +120,6 @@ class Renderer:
         fp[studio.FP_PIX] = 2.0 * c.tan_half / self.height  # one pixel's angle: the checker's filter
         tracer.bake_background(self.bg, self.env, self.shadow, fp, self.width, self.height)
         self._cam_args = tuple(v.astype(np.float32) for v in (c.eye, c.fwd, c.right, c.up))
-        self.bg_u8 = (np.clip(self.bg.to_numpy(), 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
 
     def _screen_rect(self, corners: np.ndarray) -> tuple[int, int, int, int] | None:
         """Pixel rectangle (x0, y0, x1, y1), end exclusive, covering world points; None if empty."""
@@ -226,9 +225,8 @@ class Renderer:
         self.keep_clear = None if clear is None else ScreenRect(*clear, self.width, self.height)
         rects.append(self._shadow_rect(p, cargs))
         rect = _union([r for r in rects if r is not None])
-        np.copyto(out, self.bg_u8)
-        if rect is not None:
-            self._trace(out, p.shape[0] > 0, plan, cargs, rect)
+        # The kernel writes every pixel (the background outside rect), on every backend.
+        self._trace(out, p.shape[0] > 0, plan, cargs, rect or (0, 0, 0, 0))
         t2 = time.perf_counter()
         self.timings = {"ms_volume": (t1 - t0) * 1e3, "ms_raycast": (t2 - t1) * 1e3}
         return out

@@ -447,36 +447,51 @@ def trace(out: U3, bg: V2, env: V3, shadow: S2, dens: F1, grad: V1, occ: B1, tmi
     origin, absorption = _vec3(fp, FP_ORIGIN), _vec3(fp, FP_ABSORB)
     cpos, csize = _vec3(fp, FP_CPOS), _vec3(fp, FP_CSIZE)
     cyaw, crad, cheight = fp[FP_CYAW], fp[FP_CRAD], fp[FP_CHEIGHT]
-    # Only pixels inside rect (x0, y0, x1, y1) can show fluid or container; the caller has
-    # copied the background everywhere else.
-    for y, x in ti.ndrange((rect[1], rect[3]), (rect[0], rect[2])):
-        d = safe_dir(camera_ray(x, y, w, h, fwd, right, up, tan_half))
+    # Only pixels inside rect (x0, y0, x1, y1) can show fluid, container or shadow; the others
+    # take the baked background. Every pixel of `out` is written here: on a GPU the kernel sees
+    # a device copy of `out`, so anything the host put there beforehand is not what it holds.
+    for y, x in ti.ndrange(h, w):
         col = bg[y, x]
-        t_table = INF  # metres: the table top hides whatever lies below it
-        if fp[FP_TABLE_ON] > 0.5 and d.y < 0.0 and eye.y > table_y:
-            t_table = (table_y - eye.y) / d.y
-            if n_shadow > 0:  # the baked table, shadowed
-                col = col * shadow_at(shadow, fp, n_shadow, eye + t_table * d)
-        t_water = INF  # metres
-        if has_fluid:
-            ov = (eye - origin) / voxel
-            hi = ti.Vector([dims[0] - 1.0, dims[1] - 1.0, dims[2] - 1.0])
-            t0, t1 = box_span(ov, d, hi)
-            tile = (y // TILE) * ((w + TILE - 1) // TILE) + x // TILE
-            t0 = ti.max(t0, ti.bit_cast(tmin[tile], ti.f32) / voxel)
-            t1 = ti.min(t1, ti.min(ti.bit_cast(tmax[tile], ti.f32), t_table) / voxel)
-            if t0 < t1:
-                found, th = march(dens, occ, ov, d, t0, t1, dims, blocks, iso, step, nbisect, False)
-                if found:
-                    t_water = th * voxel
-                    col = shade_water(env, shadow, fp, n_shadow, dens, grad, occ, ov, d, th, dims, blocks,
-                                      iso, step, nbisect, origin, voxel, absorption, two_surface, absorbs)
-        if ti.static(container):
-            if kind != KIND_NONE:
-                t_limit = ti.min(t_water, t_table * 1.0001)  # a base standing on the table still shows
-                col = composite_container(env, eye, d, col, t_limit, kind, cpos, cyaw, crad, cheight, csize)
+        if rect[0] <= x < rect[2] and rect[1] <= y < rect[3]:
+            d = safe_dir(camera_ray(x, y, w, h, fwd, right, up, tan_half))
+            t_table = INF  # metres: the table top hides whatever lies below it
+            if fp[FP_TABLE_ON] > 0.5 and d.y < 0.0 and eye.y > table_y:
+                t_table = (table_y - eye.y) / d.y
+                if n_shadow > 0:  # the baked table, shadowed
+                    col = col * shadow_at(shadow, fp, n_shadow, eye + t_table * d)
+            t_water = INF  # metres
+            if has_fluid:
+                tile = (y // TILE) * ((w + TILE - 1) // TILE) + x // TILE
+                t_water, col = _water(env, shadow, fp, n_shadow, dens, grad, occ, tmin[tile], tmax[tile], eye,
+                                      d, t_table, col, dims, blocks, iso, step, nbisect, origin, voxel,
+                                      absorption, two_surface, absorbs)
+            if ti.static(container):
+                if kind != KIND_NONE:
+                    t_limit = ti.min(t_water, t_table * 1.0001)  # a base standing on the table still shows
+                    col = composite_container(env, eye, d, col, t_limit, kind, cpos, cyaw, crad, cheight,
+                                              csize)
         for c in ti.static(range(3)):
             out[y, x, c] = ti.cast(ti.min(ti.max(col[c], 0.0), 1.0) * 255.0 + 0.5, ti.u8)
+
+
+@ti.func
+def _water(env: ti.template(), shadow: ti.template(), fp: ti.template(), n_shadow, dens: ti.template(),
+           grad: ti.template(), occ: ti.template(), tile_min, tile_max, eye, d, t_table, col, dims, blocks,
+           iso, step, nbisect, origin, voxel, absorption, two_surface: ti.template(), absorbs: ti.template()):
+    """(distance to the water's front surface in m or INF, the colour there or `col`)."""
+    t_water = INF
+    ov = (eye - origin) / voxel
+    hi = ti.Vector([dims[0] - 1.0, dims[1] - 1.0, dims[2] - 1.0])
+    t0, t1 = box_span(ov, d, hi)
+    t0 = ti.max(t0, ti.bit_cast(tile_min, ti.f32) / voxel)
+    t1 = ti.min(t1, ti.min(ti.bit_cast(tile_max, ti.f32), t_table) / voxel)
+    if t0 < t1:
+        found, th = march(dens, occ, ov, d, t0, t1, dims, blocks, iso, step, nbisect, False)
+        if found:
+            t_water = th * voxel
+            col = shade_water(env, shadow, fp, n_shadow, dens, grad, occ, ov, d, th, dims, blocks,
+                              iso, step, nbisect, origin, voxel, absorption, two_surface, absorbs)
+    return t_water, col
 
 
 @ti.kernel

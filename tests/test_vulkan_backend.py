@@ -97,11 +97,6 @@ def psnr(a: np.ndarray, b: np.ndarray) -> float:
     return float("inf") if mse == 0 else 10.0 * np.log10(255.0**2 / mse)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "render/renderer.py: Renderer.frame fills `out` with the background on the host, then the "
-    "tracer writes only the traced rectangle; on Vulkan the kernel's copy of `out` is not "
-    "initialised from the host, so the pixels outside the rectangle are garbage (measured: "
-    "8.7 dB over the picture, 32.9 dB inside the rectangle)"))
 def test_vulkan_picture_agrees_with_the_cpu(runs):
     a, b = runs["cpu"]["image"], runs["vulkan"]["image"]
     assert a.shape == b.shape == (54, 96, 3)
