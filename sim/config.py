@@ -15,8 +15,8 @@ from sim.errors import ConfigError
 PRESSURE_FORMS = ("accurate", "general")
 EOS_KINDS = ("linear", "tait")
 CONTAINER_KINDS = ("glass", "box", "none")
-SURFACE_TENSION_MODELS = ("stress", "paper")
-SOLVERS = ("wcsph",)
+SURFACE_TENSION_MODELS = ("mean_curvature", "paper")
+SOLVERS = ("wcsph", "dfsph")
 
 
 @dataclass
@@ -53,12 +53,22 @@ class PhysicsConfig:
     viscosity: float = 0.0  # dynamic viscosity mu (Pa s); 0 compiles it out
     artificial_viscosity: float = 0.0  # Monaghan's alpha (about 0.02-0.25); 0 compiles it out
     surface_tension: float = 0.0  # sigma (N/m); 0 compiles it out
-    # below this (in units of 1/h) the colour gradient is bulk noise: no surface there
-    surface_threshold: float = 0.1
-    # "stress": continuum surface stress (sim/effects/surface_tension_stress.py);
-    # "paper": the paper's -lap rho / |grad rho| curvature force
-    surface_tension_model: str = "stress"
+    # |grad rho| above this * rho0 / h marks a surface particle: well above the noise of a
+    # disordered bulk (0.1 flags most of a settled drop, 0.4 only its outer shell)
+    surface_threshold: float = 0.4
+    # "paper": the paper's kappa = -lap rho / |grad rho|; "mean_curvature": -div(grad rho / |grad rho|),
+    # the paper's term plus the n . grad|grad rho| / |grad rho| it leaves out
+    surface_tension_model: str = "mean_curvature"
     solver: str = "wcsph"  # the time-step scheme (sim/schemes)
+    # DFSPH (sim/schemes/dfsph.py): the solves stop at a mean density error (fraction of rho0)
+    # and a mean density change per step (dt |D rho / Dt| / rho0) below these, or at the cap
+    density_tolerance: float = 0.0005
+    divergence_tolerance: float = 0.001
+    max_iterations: int = 100
+    # its time step: velocity_cfl spacing / (v_max + wall speed), kept within [dt_min, dt_max]
+    velocity_cfl: float = 0.4
+    dt_min: float = 0.0001
+    dt_max: float = 0.005
     xsph: float = 0.0  # XSPH epsilon in [0, 1]; 0 compiles it out
     gravity: tuple[float, float, float] = (0.0, -9.81, 0.0)
     dt: float | None = None  # None = "auto"
@@ -156,7 +166,8 @@ def _read_physics(cfg: PhysicsConfig, s: dict) -> None:
                     "surface_tension", "surface_threshold", "xsph", "gravity", "dt", "cfl",
                     "max_substeps", "clamp_negative_pressure", "external_force", "deterministic",
                     "max_neighbours", "accepted_density_error", "artificial_viscosity",
-                    "surface_tension_model", "solver"})
+                    "surface_tension_model", "solver", "density_tolerance", "divergence_tolerance",
+                    "max_iterations", "velocity_cfl", "dt_min", "dt_max"})
     cfg.pressure = _choice(s, p, "pressure", cfg.pressure, PRESSURE_FORMS)
     cfg.eos = _choice(s, p, "eos", cfg.eos, EOS_KINDS)
     cfg.stiffness = _num(s, p, "stiffness", cfg.stiffness, 0.0, lo_open=True)
@@ -168,6 +179,7 @@ def _read_physics(cfg: PhysicsConfig, s: dict) -> None:
     cfg.surface_tension_model = _choice(s, p, "surface_tension_model", cfg.surface_tension_model,
                                         SURFACE_TENSION_MODELS)
     cfg.solver = _choice(s, p, "solver", cfg.solver, SOLVERS)
+    _read_dfsph(cfg, s)
     cfg.surface_threshold = _num(s, p, "surface_threshold", cfg.surface_threshold, 0.0)
     cfg.xsph = _num(s, p, "xsph", cfg.xsph, 0.0, 1.0)
     cfg.gravity = _vec3(s, p, "gravity", cfg.gravity)
@@ -184,6 +196,22 @@ def _read_physics(cfg: PhysicsConfig, s: dict) -> None:
     cfg.external_force = _bool(s, p, "external_force", cfg.external_force)
     cfg.deterministic = _bool(s, p, "deterministic", cfg.deterministic)
     cfg.max_neighbours = int(_num(s, p, "max_neighbours", cfg.max_neighbours, 8.0, 256.0))
+
+
+def _read_dfsph(cfg: PhysicsConfig, s: dict) -> None:
+    p = "physics"
+    cfg.density_tolerance = _num(s, p, "density_tolerance", cfg.density_tolerance, 0.0, 0.1, lo_open=True)
+    cfg.divergence_tolerance = _num(s, p, "divergence_tolerance", cfg.divergence_tolerance, 0.0, 0.1,
+                                    lo_open=True)
+    it = s.get("max_iterations", cfg.max_iterations)
+    if isinstance(it, bool) or not isinstance(it, int) or not 1 <= it <= 10000:
+        raise ConfigError(f"physics.max_iterations: expected a whole number in [1, 10000], got {it!r}")
+    cfg.max_iterations = it
+    cfg.velocity_cfl = _num(s, p, "velocity_cfl", cfg.velocity_cfl, 0.0, 1.0, lo_open=True)
+    cfg.dt_min = _num(s, p, "dt_min", cfg.dt_min, 0.0, lo_open=True)
+    cfg.dt_max = _num(s, p, "dt_max", cfg.dt_max, 0.0, 0.1, lo_open=True)
+    if cfg.dt_min > cfg.dt_max:
+        raise ConfigError(f"physics.dt_min: {cfg.dt_min:g} s is above physics.dt_max ({cfg.dt_max:g} s)")
 
 
 def _read_fluid(cfg: PhysicsConfig, s: dict) -> None:

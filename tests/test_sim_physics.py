@@ -139,7 +139,7 @@ def test_same_inputs_give_bit_identical_results():
     assert np.array_equal(runs[0].velocities, runs[1].velocities)
 
 
-@pytest.mark.parametrize("model", ["stress", "paper"])
+@pytest.mark.parametrize("model", ["mean_curvature", "paper"])
 def test_surface_tension_pulls_a_cube_towards_a_sphere(model):
     scene = free_drop(surface_tension=1.0, viscosity=3.0, clamp_negative_pressure=True,
                       surface_tension_model=model)

@@ -1,0 +1,59 @@
+"""Physics gates (small CPU scenes, plain asserts): the walls carry a column at the right
+pressure, surface tension keeps linear momentum and marks only a drop's surface."""
+
+import numpy as np
+from sim_scenes import column, free_drop
+
+import sim
+
+G = 9.81
+
+
+def test_first_layer_carries_the_column_at_its_hydrostatic_pressure():
+    # The walls mirror the pressure (sim/walls.py); the half wall they replace put this layer at
+    # 2.3 rho g H. Averaged over a second of the column's ringing; measured 0.88.
+    f = sim.build(column(height=0.16))
+    for _ in range(30):
+        f.advance(1 / 30)
+    p, y = [], []
+    for _ in range(30):
+        f.advance(1 / 30)
+        st = f.state()
+        first = st.positions[:, 1] < 0.02
+        p.append(st.pressures[first].mean())
+        y.append(st.positions[first, 1].mean())
+    height = f.n * f.mass / (1000.0 * 0.16 * 0.16)
+    ratio = np.mean(p) / (1000.0 * G * (height - np.mean(y)))
+    assert 0.85 < ratio < 1.15
+
+
+def _linear_drift(model: str) -> float:
+    f = sim.build(free_drop(surface_tension=0.5, viscosity=1.0, surface_tension_model=model, spin=3.0))
+    p0 = f.mass * f.state().velocities.astype(np.float64).sum(axis=0)
+    for _ in range(10):
+        f.advance(1 / 100)
+    st = f.state()
+    p1 = f.mass * st.velocities.astype(np.float64).sum(axis=0)
+    return float(np.linalg.norm(p1 - p0) / (f.mass * f.n * np.linalg.norm(st.velocities, axis=1).mean()))
+
+
+def test_surface_tension_keeps_linear_momentum():
+    # the default model removes its force's total; the paper's drifts (measured 2e-3 here)
+    assert _linear_drift("mean_curvature") < 1e-3
+    assert _linear_drift("paper") > 1e-4
+
+
+def test_a_settled_drop_flags_only_its_surface_shell():
+    from app.validation import laplace_pressure
+
+    f = sim.build(laplace_pressure.scene(8, "accurate"))  # R = 8 spacings, damped, zero gravity
+    for _ in range(30):
+        f.advance(laplace_pressure.PERIOD / 60)
+    unit = f.solver.effects[0]
+    g = np.linalg.norm(unit.grad_rho.to_numpy()[: f.n], axis=1)
+    x = f.solver.P.x.to_numpy()[: f.n].astype(np.float64)
+    r = np.linalg.norm(x - x.mean(axis=0), axis=1)
+    radius = (3.0 * f.n / (4.0 * np.pi)) ** (1.0 / 3.0) * f.spacing  # the sphere of the drop's volume
+    flagged = g > unit.threshold
+    assert flagged.sum() > 0.3 * f.n
+    assert not (flagged & (r < radius - 1.5 * f.h)).any()  # the shell: the outer 1.5 h
