@@ -41,6 +41,36 @@ def bench_tracker(path: str, num_hands: int = 2, warmup: int = 5) -> dict:
             "cpu_ms_median": round(float(np.median(cpu)), 2)}
 
 
+def bench_zoom(media, num_hands: int = 1, seed: int = 3, clips: int = 3) -> list[dict]:
+    """Tracker cost on generated far clips at 1280x720: the main landmarker alone (picture scaled
+    to 640 wide) against it with the small-hand finder (gestures/zoom.py); wall and CPU ms."""
+    from gestures import tuning, tuning_eval
+
+    rows = []
+    for clip in tuning.clips("far", seed, clips):
+        frames = tuning.render_clip(clip, "far", media, tuning_eval._patch(media, clip.still))
+        for kind in ("plain", "zoom"):
+            tr = tuning_eval.make_tracker(kind, num_hands)
+            ms, cpu, seen = [], [], 0
+            try:
+                for k, img in enumerate(frames):
+                    t0, c0 = time.perf_counter(), time.process_time()
+                    seen += bool(tr.observe_image(img, k / 30.0))
+                    ms.append(1000.0 * (time.perf_counter() - t0))
+                    cpu.append(1000.0 * (time.process_time() - c0))
+                modes = dict(getattr(tr, "stats", {}))
+            finally:
+                tr.close()
+            a, c = np.array(ms[5:]), np.array(cpu[5:])
+            rows.append({"clip": clip.name, "palm_px_at_480": round(clip.palm, 1), "tracker": kind,
+                         "frames": len(frames), "frames_with_hand": seen,
+                         "ms_mean": round(float(a.mean()), 1),
+                         "ms_p95": round(float(np.percentile(a, 95)), 1),
+                         "ms_max": round(float(a.max()), 1), "cpu_ms_mean": round(float(c.mean()), 1),
+                         "cpu_ms_max": round(float(c.max()), 1), "modes": modes})
+    return rows
+
+
 def bench_interaction(frames: int = 3000) -> dict:
     from gestures.interaction import Interaction
     from gestures.types import HandObservation
@@ -60,10 +90,17 @@ def main() -> None:
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--zoom", action="store_true",
+                    help="the small-hand finder against the main landmarker on generated far clips")
     args = ap.parse_args()
     media = media_dir()
     if media is None:
         raise SystemExit("shared media not found: set WATERDROP_MEDIA")
+    if args.zoom:
+        rows = bench_zoom(media)
+        print(json.dumps({"load_avg": [round(v, 2) for v in os.getloadavg()], "zoom": rows}, indent=None
+                         if args.json else 1))
+        return
     rows = [bench_tracker(str(media / c), n) for c in CLIPS for n in (1, 2)]
     out = {"cpus": os.cpu_count(), "load_avg": [round(v, 2) for v in os.getloadavg()], "tracker": rows,
            **bench_interaction()}

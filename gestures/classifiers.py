@@ -130,17 +130,20 @@ class PushDetector:
     def reset(self) -> None:
         self._samples: deque[Sample] = deque()
         self._start: float | None = None
-        self._fresh_max = 0.0  # largest size seen in the settle window of the current track
+        self._fresh_max = 0.0  # the most the track's first size can stand for
+        self._fresh_max_seen = 0.0  # the largest size seen in the settle window
         self.armed = True
         self._slow_since: float | None = None
 
     def update(self, s: Sample) -> bool:
         cfg = self.cfg
         if self._start is None:
-            self._start, self._fresh_max = s.t, 0.0
+            # the true size at the detection is at most the first size / (1 - push_fresh_shrink)
+            self._start, self._fresh_max = s.t, s.pw / (1.0 - cfg.push_fresh_shrink)
+            self._fresh_max_seen = 0.0
         fresh = s.t - self._start < cfg.push_settle_s
         if fresh:
-            self._fresh_max = max(self._fresh_max, s.pw)
+            self._fresh_max_seen = max(self._fresh_max_seen, s.pw)
         self._samples.append(s)
         keep = max(cfg.push_window_s, 0.2)
         while self._samples and self._samples[0].t < s.t - keep:
@@ -164,13 +167,15 @@ class PushDetector:
 
     def _base(self) -> tuple[Sample, float]:
         """The smallest size of the window to grow from. The first landmarks of a fresh detection
-        come out up to ~25 % small, so the samples of the settle window all count as the largest
-        of them: a push that starts right after the hand appears still grows against its true
-        size, and the detector's own size jump never looks like one."""
+        come out up to push_fresh_shrink small, so every sample of the settle window counts as the
+        largest size seen there, or as the most the first size can stand for, whichever is less:
+        the detector's own size jump never looks like a push, and a push that starts as the hand
+        appears still grows against (at most) its true size."""
         settle_end = self._start + self.cfg.push_settle_s
+        fresh_pw = min(self._fresh_max_seen, self._fresh_max)
         best, best_pw = None, math.inf
         for p in self._samples:
-            pw = self._fresh_max if p.t < settle_end else p.pw
+            pw = fresh_pw if p.t < settle_end else p.pw
             if pw < best_pw:
                 best, best_pw = p, pw
         return best, best_pw

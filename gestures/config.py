@@ -26,7 +26,7 @@ class GestureConfig:
     # waving episode; the episode ends when no reversal comes for wave_end_s.
     wave_window_s: float = 2.0
     wave_min_reversals: int = 2
-    wave_last_swing: float = 0.6
+    wave_last_swing: float = 0.5
     wave_swing_ratio: float = 0.35
     wave_min_swing: float = 0.5
     wave_min_hz: float = 0.7
@@ -37,8 +37,9 @@ class GestureConfig:
     # Push: palm width grows by >= push_min_growth within push_window_s while the palm centre moves
     # <= push_max_lateral (in the starting palm width) and the hand is open. In the first
     # push_settle_s after the hand is found (or found again after a gap > reacquire_gap_s) the
-    # size counts as its largest there: the first landmarks of a fresh detection come out up to
-    # ~25 % small. No push fires before the track is push_min_track_s old. After a push the
+    # size counts as its largest there, but never more than the first size / (1 - push_fresh_shrink):
+    # the first landmarks of a fresh detection come out up to ~25 % small. No push fires before the
+    # track is push_min_track_s old. After a push the
     # detector re-arms only when the hand has been slow (size change < push_rearm_rate per second,
     # centre speed < push_rearm_speed) for push_rearm_s.
     push_window_s: float = 0.6
@@ -46,6 +47,7 @@ class GestureConfig:
     push_max_lateral: float = 0.8
     push_min_open_fraction: float = 0.6
     push_settle_s: float = 0.25
+    push_fresh_shrink: float = 0.25  # how much smaller than the hand a fresh detection may come out
     edge_margin: float = 0.02  # a palm point this close to the image border: size unreliable, no push
     push_min_track_s: float = 0.3  # from the (re)detection
     reacquire_gap_s: float = 0.1

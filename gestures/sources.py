@@ -207,6 +207,11 @@ class WebcamSource(Source):
 _camera_defaults = CameraSettings()
 
 
+def camera_defaults() -> CameraSettings:
+    """The settings cameras opened now get (configure_cameras)."""
+    return _camera_defaults
+
+
 def configure_cameras(settings: CameraSettings) -> None:
     """Size, exposure and gain for every camera opened from now on (a scene's [gestures] keys)."""
     global _camera_defaults

@@ -29,6 +29,11 @@ log = logging.getLogger(__name__)
 CACHE_VERSION = "2"
 FPS = 30.0
 TRACKERS = ("plain", "zoom")  # plain: one landmarker on a 640-wide picture; zoom: small-hand finder too
+ZOOM_VERSION = "2"  # part of the cache key of landmarks tracked by the zoom tracker
+
+
+def _tag(tracker_kind: str) -> str:
+    return tracker_kind if tracker_kind == "plain" else f"{tracker_kind}{ZOOM_VERSION}"
 
 
 @dataclass
@@ -40,6 +45,7 @@ class Tracked:
     truth: list[tuple[str, float]]
     hands: list[list[HandObservation]]
     ms: list[float]
+    cpu_ms: list[float] | None = None  # CPU time of the tracking process per frame (all threads)
 
 
 def cache_dir() -> Path:
@@ -59,11 +65,12 @@ def _load(path: Path, name: str, kind: str, truth) -> Tracked | None:
         return None
     size = tuple(d["size"])
     hands = [[HandObservation.from_dict(h, size) for h in fr] for fr in d["hands"]]
-    return Tracked(name, kind, truth, hands, d["ms"])
+    return Tracked(name, kind, truth, hands, d["ms"], d.get("cpu_ms"))
 
 
 def _save(path: Path, tr: Tracked, size: tuple[int, int]) -> None:
     d = {"size": list(size), "ms": [round(m, 2) for m in tr.ms],
+         "cpu_ms": None if tr.cpu_ms is None else [round(m, 2) for m in tr.cpu_ms],
          "hands": [[h.to_dict() for h in fr] for fr in tr.hands]}
     tmp = path.with_suffix(".tmp")
     tmp.write_text(json.dumps(d))
@@ -101,20 +108,21 @@ class ScaledTracker:
         self.tracker.close()
 
 
-def _track(frames: list[np.ndarray], tracker_kind: str, num_hands: int) -> tuple[list, list]:
+def _track(frames: list[np.ndarray], tracker_kind: str, num_hands: int) -> tuple[list, list, list]:
     tr = make_tracker(tracker_kind, num_hands)
-    hands, ms = [], []
+    hands, ms, cpu = [], [], []
     try:
         for i, img in enumerate(frames):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             hands.append(tr.observe_image(img, i / FPS))
             ms.append(1000.0 * (time.perf_counter() - t0))
+            cpu.append(1000.0 * (time.process_time() - c0))
     finally:
         tr.close()
     # landmarks are stored in the full picture's normalised coordinates
     size = (frames[0].shape[1], frames[0].shape[0])
     hands = [[HandObservation(h.landmarks, h.world, size, h.handedness, h.score) for h in fr] for fr in hands]
-    return hands, ms
+    return hands, ms, cpu
 
 
 def _patch(media: Path, still: str):
@@ -147,14 +155,14 @@ def track_clip(set_name: str, seed: int, index: int, media: Path, tracker_kind: 
     """One generated clip of a set, tracked (or read from the cache)."""
     clip = tuning.clips(set_name, seed, index + 1)[index]
     parts = (set_name, clip.name, clip.still, clip.background, clip.palm, clip.centre, clip.appear_at,
-             sorted(clip.look.items()), clip.seconds, tracker_kind, num_hands)
+             sorted(clip.look.items()), clip.seconds, _tag(tracker_kind), num_hands)
     path = cache_dir() / f"clip-{clip.name}-{_key(*parts)}.json"
     got = _load(path, clip.name, "labelled", clip.truth)
     if got is not None:
         return got
     frames = tuning.render_clip(clip, set_name, media, _patch(media, clip.still))
-    hands, ms = _track(frames, tracker_kind, num_hands)
-    tr = Tracked(clip.name, "labelled", clip.truth, hands, ms)
+    hands, ms, cpu = _track(frames, tracker_kind, num_hands)
+    tr = Tracked(clip.name, "labelled", clip.truth, hands, ms, cpu)
     _save(path, tr, (frames[0].shape[1], frames[0].shape[0]))
     return tr
 
@@ -172,15 +180,16 @@ def track_signer(set_name: str, path: Path, tracker_kind: str, num_hands: int) -
     look = tuning.SETS[set_name]
     drawn = tuning.signer_look(set_name, 0)
     name = f"{set_name}_{path.stem.replace('intelsv__', '')}"
-    parts = (set_name, path.name, sorted(drawn.items()), look.size, look.scene_scale, tracker_kind, num_hands)
+    parts = (set_name, path.name, sorted(drawn.items()), look.size, look.scene_scale, _tag(tracker_kind),
+             num_hands)
     cache = cache_dir() / f"signer-{name}-{_key(*parts)}.json"
     got = _load(cache, name, "negative", [])
     if got is not None:
         return got
     frames = synth.read_frames(path, size=(640, 480))
     frames = camera_sim.degrade_clip(frames, look.size, drawn, look.scene_scale, seed=len(name))
-    hands, ms = _track(frames, tracker_kind, num_hands)
-    tr = Tracked(name, "negative", [], hands, ms)
+    hands, ms, cpu = _track(frames, tracker_kind, num_hands)
+    tr = Tracked(name, "negative", [], hands, ms, cpu)
     _save(cache, tr, look.size)
     return tr
 
@@ -227,7 +236,7 @@ def classify(tr: Tracked, cfg: GestureConfig = DEFAULT) -> ClipResult:
     return r
 
 
-def set_summary(results: list[ClipResult], ms: list[float]) -> dict:
+def set_summary(results: list[ClipResult], ms: list[float], cpu_ms: list[float] | None = None) -> dict:
     """Precision, recall, false events and latency of one set; tracker cost over its frames."""
     from gestures.evaluate import summary
 
@@ -246,7 +255,8 @@ def set_summary(results: list[ClipResult], ms: list[float]) -> dict:
         row[g]["latency_median_s"] = round(float(np.median(lat)), 3) if lat else None
     a = np.array(ms) if ms else np.zeros(1)
     row["tracker_ms"] = {"mean": round(float(a.mean()), 1), "p95": round(float(np.percentile(a, 95)), 1),
-                         "max": round(float(a.max()), 1)}
+                         "max": round(float(a.max()), 1),
+                         "cpu_mean": round(float(np.mean(cpu_ms)), 1) if cpu_ms else None}
     return row
 
 
@@ -254,7 +264,8 @@ def report(tracked: dict[str, list[Tracked]], cfg: GestureConfig = DEFAULT) -> d
     out = {}
     for s, trs in tracked.items():
         results = [classify(t, cfg) for t in trs]
-        row = set_summary(results, [m for t in trs for m in t.ms])
+        cpu = [m for t in trs if t.cpu_ms for m in t.cpu_ms]
+        row = set_summary(results, [m for t in trs for m in t.ms], cpu)
         row["per_clip"] = results
         out[s] = row
     return out
@@ -263,7 +274,7 @@ def report(tracked: dict[str, list[Tracked]], cfg: GestureConfig = DEFAULT) -> d
 def format_table(rep: dict, details: bool = False) -> str:
     f = lambda v: "  n/a" if v is None else f"{v:5.2f}"  # noqa: E731
     lines = ["| set | clips | wave P / R | push P / R | false events | signers: false (per min) "
-             "| wave / push latency s (median) | tracker ms mean / p95 / max |",
+             "| wave / push latency s (median) | tracker ms mean / p95 / max (CPU mean) |",
              "|---|---|---|---|---|---|---|---|"]
     for s, r in rep.items():
         w, p, ms = r["wave"], r["push"], r["tracker_ms"]
@@ -272,7 +283,7 @@ def format_table(rep: dict, details: bool = False) -> str:
         lines.append(f"| {s} | {r['clips']} | {f(w['precision'])} / {f(w['recall'])} | "
                      f"{f(p['precision'])} / {f(p['recall'])} | {r['false_events']} | {sig} | "
                      f"{f(w['latency_median_s'])} / {f(p['latency_median_s'])} | "
-                     f"{ms['mean']} / {ms['p95']} / {ms['max']} |")
+                     f"{ms['mean']} / {ms['p95']} / {ms['max']} ({ms['cpu_mean']}) |")
     if details:
         for s, r in rep.items():
             for c in r["per_clip"]:

@@ -5,8 +5,10 @@ picture at 192x192, where that is 6-12 px, too small to find. So the camera capt
 best useful size (e.g. 1280x720) and
 
 - the main landmarker tracks on the picture scaled to 640 wide, as before;
-- while it sees no hand, every `scan_every`-th frame one tile of the full-size picture (a grid
-  of overlapping squares) is cut out, enlarged to `zoom_px` and given to a second landmarker;
+- while it sees no hand, it takes turns with a scan (`scan_every` main frames, then one tile):
+  one tile of the full-size picture (a grid of overlapping squares, the middle band first) is
+  cut out, enlarged to `zoom_px` and given to a second landmarker, so each frame still runs one
+  palm detection;
 - once that finds a hand, it follows it in its own square (`follow_palms` palm widths, centred
   on the palm, at full resolution), so the hand stays large for the landmark model and the main
   landmarker rests; a hand that grows past `handoff_px` (in the 640-wide picture) goes back to
@@ -67,6 +69,7 @@ class ZoomTracker:
         self.recheck_every, self.keep_lost = recheck_every, keep_lost
         self._roi: tuple[float, float, float] | None = None  # followed square (x0, y0, side), full px
         self._lost = 0
+        self._main_had_hand = False
         self._n = 0
         self._tile = 0
         self.stats = {"main": 0, "scan": 0, "follow": 0}
@@ -90,8 +93,11 @@ class ZoomTracker:
             hands = self._follow(bgr, t, size)
             if hands or self._roi is not None:
                 return hands
-        hands = self._main(bgr, t)
-        if hands or self._n % self.scan_every:
+        # while nothing is tracked, the main landmarker and the scan take turns: one palm
+        # detection a frame, the same cost as the main landmarker alone
+        if self._main_had_hand or self._n % (self.scan_every + 1):
+            hands = self._main(bgr, t)
+            self._main_had_hand = bool(hands)
             return hands
         return self._scan(bgr, t, size)
 

@@ -151,6 +151,13 @@ def test_push_right_after_the_hand_appears():
     assert [e for _, e in ev] == ["push"] and 0.8 < ev[0][0] <= 1.3
 
 
+def test_push_that_starts_as_the_hand_appears():
+    # found at 0.5 s already coming closer (first detections 25 % small), 1.0 -> 1.9 over 0.35 s:
+    # most of it happens inside the settle window, the growth still counts
+    ev = events(trajectory(_fresh(push_fn(1.0, 1.9, 0.55, 0.9), 0.5), 2.5))
+    assert [e for _, e in ev] == ["push"] and ev[0][0] <= 1.0
+
+
 @pytest.mark.parametrize("small", [0.6, 0.75, 0.9])
 def test_fresh_detection_size_jump_is_not_a_push(small):
     # first landmarks up to 40 % small, then the true size, held: nothing

@@ -102,3 +102,50 @@ def test_legacy_fallback_agrees_with_tasks(media):
         assert len(a) == len(b) == 1
         assert a[0].handedness == b[0].handedness  # legacy labels are swapped to the Tasks convention
         assert np.abs(a[0].pixels - b[0].pixels).mean() < 3.0
+
+
+def test_zoom_finds_a_far_hand(media):
+    """A still open hand of about 20 px (at 640x480) in a 1280x720 picture: the small-hand finder
+    finds it and keeps it, at the right place (here after the main landmarker lets go of the
+    background woman's fist: it scans only while the main one tracks nothing)."""
+    from gestures import tuning, tuning_eval
+    from gestures.zoom import ZoomTracker
+
+    clip = tuning.clips("far", 1, 3)[2]
+    assert clip.name.endswith("_still") and clip.palm < 25
+    clip.seconds = 1.5
+    frames = tuning.render_clip(clip, "far", media, tuning_eval._patch(media, clip.still))
+    centre = np.array(clip.centre) * (1280, 720)
+    pw = clip.palm * 720 / 480
+
+    def found(tracker):
+        hits = 0
+        for i, img in enumerate(frames):
+            hands = tracker.observe_image(img, i / 30.0)
+            hits += any(np.linalg.norm(h.palm_center_px - centre) < pw for h in hands)
+        return hits
+
+    with ZoomTracker(num_hands=1) as z:
+        zoomed, modes = found(z), dict(z.stats)
+    print(f"far still hand, palm {pw:.0f} px at 1280x720: zoom found it in {zoomed}/{len(frames)} "
+          f"frames, modes {modes}")
+    assert zoomed >= 0.5 * len(frames) and modes["follow"] > 0
+
+
+def test_wide_camera_gets_the_small_hand_finder():
+    from app import wiring
+    from gestures import sources
+    from gestures.camera import CameraSettings
+    from gestures.tracker import HandTracker
+    from gestures.zoom import ZoomTracker
+
+    sources.configure_cameras(CameraSettings(size=(1280, 720)))
+    try:
+        tr = wiring.make_tracker(1)
+        assert isinstance(tr, ZoomTracker)
+        tr.close()
+    finally:
+        sources.configure_cameras(CameraSettings())
+    tr = wiring.make_tracker(1)
+    assert isinstance(tr, HandTracker)
+    tr.close()
