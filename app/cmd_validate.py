@@ -68,9 +68,11 @@ def _check_out(out: Path, force: bool) -> None:
 
 
 def _jobs(cases: list[str], stability: bool, quick: bool) -> list[dict]:
+    """Every case at each level in both pressure forms, and in the full run the extra variants
+    (app.validation.EXTRA_VARIANTS) on the accurate form; then the stability entries."""
     import importlib
 
-    from app.validation import EXTRA_CURVATURE, SURFACE_CASES, VARIANTS
+    from app.validation import EXTRA_VARIANTS, VARIANTS
     from app.validation import stability as stab
 
     jobs = []
@@ -79,18 +81,22 @@ def _jobs(cases: list[str], stability: bool, quick: bool) -> list[dict]:
         for level in levels[:1] if quick else levels:
             for v in VARIANTS:
                 jobs.append({"kind": "case", "case": case, "level": level, "variant": v})
-            if case in SURFACE_CASES and not quick:
-                jobs.append({"kind": "case", "case": case, "level": level, "variant": "accurate",
-                             "curvature": EXTRA_CURVATURE})
+            if quick:
+                continue
+            for label, extra in EXTRA_VARIANTS.items():
+                if case in extra["cases"]:
+                    jobs.append({"kind": "case", "case": case, "level": level, "variant": "accurate",
+                                 "extra": label})
     if stability:
         jobs += [{"kind": "stability", "entry": n, "quick": quick} for n in stab.entry_names(quick)]
     return jobs
 
 
 def _label(spec: dict) -> str:
+    from app.validation.job import variant_name
+
     if spec["kind"] == "case":
-        v = spec["variant"] + (f"+{spec['curvature']}" if spec.get("curvature") else "")
-        return f"{spec['case']} {v} level {spec['level']}"
+        return f"{spec['case']} {variant_name(spec)} level {spec['level']}"
     return f"stability {spec['entry']}"
 
 
@@ -127,14 +133,15 @@ def _run(args) -> int:
             crashed += 1
             log.error("%s: %s", label, r["error_message"])
             if spec["kind"] == "case":
-                v = spec["variant"] + (f"+{spec['curvature']}" if spec.get("curvature") else "")
-                r.update(case=spec["case"], variant=v, level=spec["level"], particles=None,
-                         error=None, error_name=None, wall_s=None)
+                r.update(case=spec["case"], variant=job.variant_name(spec), level=spec["level"],
+                         particles=None, error=None, error_name=None, wall_s=None, status="failed",
+                         reason=r["error_message"])
             else:
                 r.update(case=spec["entry"], ok=False, status="crashed", detail=r["error_message"])
         if spec["kind"] == "case":
             result["cases"].append(r)
-            msg = f"error {r['error']:.3g}" if r.get("error") is not None else "no error value"
+            msg = (f"error {r['error']:.3g}" if r.get("error") is not None
+                   else f"failed: {r.get('reason') or 'no error value'}")
             prog.finish(f"{label}: {r.get('particles')} particles, {msg}, {r.get('wall_s') or 0:.1f} s")
         else:
             result["stability"].append(r)
@@ -179,8 +186,9 @@ def _load(path: Path) -> dict:
 
 def _write(result: dict, out: Path, force: bool) -> None:
     """Write everything into a temporary folder, then move the files into place."""
-    from app.validation import report
+    from app.validation import convergence, report
 
+    result["convergence"] = convergence.orders(result["cases"])
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=".validation-", dir=out.parent))
     try:

@@ -18,22 +18,25 @@ from app.validation import (
 from app.validation.fitting import fit_damped_cosine
 
 
-def test_mm_errors_finds_the_clock_shift():
-    T = np.linspace(0.0, 4.1, 400)
-    # a run 0.3 ahead of the experiment: it reaches each Z 0.3 earlier
-    Z = np.interp(T + 0.3, dam_break.MM_T, dam_break.MM_Z)
+def test_mm_errors_headline_is_raw_and_the_shift_is_the_fixed_gate_time():
+    T = np.linspace(0.0, 3.6, 400)
+    # a run ahead of the experiment by exactly the gate's lift time
+    Z = np.interp(T + dam_break.GATE_SHIFT, dam_break.MM_T, dam_break.MM_Z)
     e = dam_break.mm_errors(T, Z)
-    assert e["shift"] == pytest.approx(0.3, abs=0.006)
+    assert e["shift"] == dam_break.GATE_SHIFT
     assert e["rms_shifted"] < 0.01
-    assert e["rms_raw"] > 0.2
-    assert e["mean_raw"] > 0  # ahead
+    assert e["rms_raw"] > 0.1 and e["mean_raw"] > 0  # ahead
+    # a run 0.3 ahead gets the same fixed shift, not its own: part of its lead stays
+    e3 = dam_break.mm_errors(T, np.interp(T + 0.3, dam_break.MM_T, dam_break.MM_Z))
+    assert e3["shift"] == dam_break.GATE_SHIFT
+    assert e["rms_raw"] < e3["rms_raw"] and 0.05 < e3["rms_shifted"] < e3["rms_raw"]
 
 
-def test_mm_errors_exact_run_has_zero_error_and_no_shift():
-    T = np.union1d(np.linspace(0.0, 4.1, 400), dam_break.MM_T)
+def test_mm_errors_exact_run_has_zero_raw_error():
+    T = np.union1d(np.linspace(0.0, 3.6, 400), dam_break.MM_T)
     Z = np.interp(T, dam_break.MM_T, dam_break.MM_Z)
     e = dam_break.mm_errors(T, Z)
-    assert e["rms_raw"] < 1e-9 and e["rms_shifted"] < 1e-9 and abs(e["shift"]) < 1e-9
+    assert e["rms_raw"] < 1e-9 and e["rms_shifted"] > 0.05
     assert e["points_raw"] == len(dam_break.MM_T)
 
 
@@ -72,8 +75,89 @@ def test_l2_velocity_is_divergence_free_with_the_asked_pole_speed():
     v = drop_oscillation.l2_velocity(x, omega=10.0, radius=1.0, amplitude=0.1)
     assert v[0, 1] == pytest.approx(1.0)  # pole: amplitude * R * omega
     assert v[2, 0] == pytest.approx(-0.5)
-    # linear field u*(-x, 2y, -z): trace of the gradient is zero
-    assert -1 + 2 - 1 == 0
+    # the velocity gradient, fitted to the field at scattered points: its trace is the divergence
+    pts = np.random.default_rng(3).uniform(-1.0, 1.0, (200, 3)) + 5.0
+    vel = drop_oscillation.l2_velocity(pts, omega=10.0, radius=1.0, amplitude=0.1).astype(np.float64)
+    design = np.hstack([pts, np.ones((len(pts), 1))])
+    grad = np.linalg.lstsq(design, vel, rcond=None)[0][:3].T  # grad[i, j] = d v_i / d x_j
+    assert np.abs(grad).max() > 0.4  # a real, non-zero strain
+    assert abs(np.trace(grad)) < 1e-5
+    assert grad[1, 1] == pytest.approx(-2.0 * grad[0, 0], rel=1e-4)  # axisymmetric about y
+
+
+def _damped(t, omega, amp=0.03, decay=1.0, phase=0.0):
+    return 1.0 + amp * np.exp(-decay * t) * np.sin(omega * t + phase)
+
+
+def test_zero_crossing_frequency_of_a_damped_oscillation():
+    w = 24.0
+    t = np.linspace(0.0, 5 * 2 * math.pi / w, 300)
+    y = _damped(t, w, decay=w / (10 * math.pi))
+    zc = drop_oscillation.crossing_frequency(t, y, baseline=1.0)
+    assert zc["ok"] and zc["reason"] is None
+    assert zc["omega"] == pytest.approx(w, rel=1e-3)
+    assert zc["crossings"] == 9 and zc["irregularity"] < 0.01
+    trend = drop_oscillation.crossing_frequency(t, y)  # no baseline: the linear trend, biased
+    assert trend["ok"] and trend["omega"] == pytest.approx(w, rel=0.01)
+    a = drop_oscillation.analyse(t, y, 25.0, 0.7)  # the fit's offset as the baseline
+    assert a["omega"] == pytest.approx(w, rel=1e-3) and a["rel_err_omega"] == pytest.approx(0.04, abs=1e-3)
+    assert a["half_period_irregularity"] < 0.01
+    assert a["decay_ratio"] == pytest.approx(w / (7 * math.pi), rel=0.05)
+
+
+def test_zero_crossings_ignore_noise_inside_the_band():
+    w = 24.0
+    t = np.linspace(0.0, 5 * 2 * math.pi / w, 600)
+    noisy = _damped(t, w) + np.random.default_rng(1).normal(0.0, 0.002, t.shape)
+    raw = np.count_nonzero(np.diff(np.sign(noisy - noisy.mean())))
+    zc = drop_oscillation.crossing_frequency(t, noisy)
+    assert raw > zc["crossings"]  # chatter near zero, not counted
+    assert zc["ok"] and zc["omega"] == pytest.approx(w, rel=0.02)
+
+
+def test_zero_crossing_gate_refuses_too_few_crossings_and_irregular_half_periods():
+    w = 24.0
+    t = np.linspace(0.0, 2 * math.pi / w * 1.2, 100)  # 1.2 periods: 2 crossings
+    few = drop_oscillation.crossing_frequency(t, _damped(t, w))
+    assert not few["ok"] and few["omega"] is None and "crossings" in few["reason"]
+    t = np.linspace(0.0, 5 * 2 * math.pi / w, 400)
+    chirp = 1.0 + 0.03 * np.sin(w * t * (1.0 + 0.6 * t / t[-1]))  # frequency rises by 60 %
+    irr = drop_oscillation.crossing_frequency(t, chirp)
+    assert not irr["ok"] and irr["omega"] is None and "irregular" in irr["reason"]
+
+
+def test_drop_analysis_with_a_failed_gate_gives_a_failed_row():
+    t = np.linspace(0.0, 0.1, 60)
+    a = drop_oscillation.analyse(t, 1.0 + 0.01 * t, 24.0, 1.0)  # no oscillation at all
+    assert a["rel_err_omega"] is None and a["reason"]
+    r = common.row("drop_oscillation", "accurate", common.SimRun(particles=10), a["rel_err_omega"], "e",
+                   reason=a["reason"])
+    assert r["error"] is None and r["status"] == "failed" and r["reason"] == a["reason"]
+    ok = common.row("x", "accurate", common.SimRun(particles=10), 0.1, "e")
+    assert ok["status"] == "ok" and ok["error"] == 0.1 and "reason" not in ok
+    stopped = common.row("x", "accurate", common.SimRun(particles=10, failed="blew up"), 0.1, "e")
+    assert stopped["error"] is None and stopped["reason"] == "blew up"
+
+
+def test_convergence_order_over_the_finest_three_levels():
+    from app.validation import convergence
+
+    h = np.array([0.004, 0.002, 0.001, 0.0005])
+    err = [10.0] + list(3.0 * h[1:] ** 2)  # the coarsest level is off the line and left out
+    assert convergence.order(h, err) == pytest.approx(2.0)
+    assert convergence.order(h[::-1], err[::-1]) == pytest.approx(2.0)  # any order of rows
+    assert convergence.order(h[1:], [0.1, 0.1, 0.1]) == pytest.approx(0.0, abs=1e-12)
+    assert convergence.order(h[1:], [0.1, 0.2, 0.4]) == pytest.approx(-1.0)  # diverging
+    assert convergence.order(h, [1.0, 1.0, None, 1.0]) is None  # a failed run among the finest
+    assert convergence.order(h[:2], [1.0, 0.5]) is None  # too few levels
+    rows = [{"case": "c", "variant": "accurate", "spacing": s, "error": float(e)}
+            for s, e in zip(h, err, strict=True)]
+    rows.append({"case": "c", "variant": "general", "spacing": 0.001, "error": 0.1})
+    out = convergence.orders(rows)
+    assert [(o["case"], o["variant"]) for o in out] == [("c", "accurate"), ("c", "general")]
+    assert out[0]["order"] == pytest.approx(2.0) and out[0]["spacings"] == sorted(h[1:])
+    assert out[1]["order"] is None
+    assert convergence.lookup(out, "c", "accurate") == out[0]["order"]
 
 
 def _lattice_ball(n=12):
@@ -105,6 +189,19 @@ def test_cube_body_leaves_out_thrown_particles():
     assert common.cube_extent_ratio(kept) == pytest.approx(math.sqrt(3))
 
 
+def test_thrown_off_particles_fail_the_cube():
+    g = (np.arange(10, dtype=np.float64) - 4.5) * 0.1
+    cube = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    assert cube_to_sphere.thrown_off(cube, side=1.0) == 0
+    corner_far = 0.5 * math.sqrt(3.0) * 1.5
+    strays = np.vstack([cube, [[corner_far + 0.01, 0.0, 0.0], [0.0, -(corner_far + 0.2), 0.0],
+                               [0.0, 0.0, corner_far - 0.05]]])  # the last one still belongs
+    assert cube_to_sphere.thrown_off(strays, side=1.0) == 2
+    assert cube_to_sphere.shape_error(0.02, 0) == (0.02, None)
+    err, why = cube_to_sphere.shape_error(0.02, 2)
+    assert err is None and why == "2 particles thrown off"
+
+
 def test_settle_time_interpolates():
     t = np.array([0.0, 1.0, 2.0])
     r = np.array([1.7, 1.3, 1.0])
@@ -123,6 +220,16 @@ def test_inner_outer_pressure():
     p_in, p_out = laplace_pressure.inner_outer_pressure(ball + 3.0, p, 10.0, 1.0)
     assert p_in == pytest.approx(100.0)
     assert p_out == pytest.approx(10.0)
+
+
+def test_midplane_force_of_a_uniform_pressure_ball():
+    ball = _lattice_ball(14) * 0.001  # R = 14 spacings of 1 mm
+    p = np.full(len(ball), 50.0)
+    rho = np.full(len(ball), 1000.0)
+    f = laplace_pressure.midplane_force(ball + 0.3, p, rho, 0.001)
+    radius = common.equivalent_radius(len(ball), 0.001)
+    assert f == pytest.approx(50.0 * math.pi * radius**2, rel=0.02)
+    assert laplace_pressure.midplane_force(ball, p, 2 * rho, 0.001) == pytest.approx(f / 2)
 
 
 def test_hydrostatic_error_of_exact_and_steep_columns():
@@ -184,6 +291,22 @@ def test_stability_matrix_covers_the_issue():
                  "all_at_one_point", "overlapping_wall", "long_run_100000_steps"):
         assert want in names
     assert len(set(names)) == len(names)
+    by = {e.name: e for e in stability.entries()}
+    for name, e in list(by.items()):
+        if not e.may_refuse and e.cfl == 0.4:
+            assert by[f"{name}_cfl0.6"].cfl == 0.6  # the shipped scenes' step, too
+    assert "zero_particles_cfl0.6" not in by
+
+
+def test_refusing_an_entry_written_to_run_is_a_failure():
+    by = {e.name: e for e in stability.entries(quick=True)}
+    err = ValueError("surface tension step too small")
+    expected = stability._refused({"case": "surface_tension_x100"}, by["surface_tension_x100"], err, 0.0)
+    assert expected["ok"] is False and "a run was expected" in expected["detail"]
+    allowed = stability._refused({"case": "zero_particles"}, by["zero_particles"], err, 0.0)
+    assert allowed["ok"] is True and allowed["status"] == "refused"
+    silent = stability._refused({"case": "zero_particles"}, by["zero_particles"], ValueError(""), 0.0)
+    assert silent["ok"] is False  # a refusal needs a message
 
 
 def test_every_case_has_three_levels_and_valid_scenes():

@@ -43,17 +43,24 @@ def test_out_that_is_a_file_is_refused(capsys, tmp_path):
 
 def _fake_result():
     cases = []
-    for case, err in (("dam_break", 0.1), ("momentum", 1e-6)):
-        for v, k in (("accurate", 1.0), ("general", 2.0)):
-            for n, w in ((500, 1.0), (2000, 4.0), (8000, 16.0)):
-                cases.append({"case": case, "variant": v, "particles": n, "error": err * k * 500 / n,
-                              "error_name": "e", "wall_s": w, "steps": 10,
+    for case, err in (("dam_break", 0.1), ("momentum", 1e-6), ("cube_to_sphere", 0.05)):
+        for v, k in (("accurate", 1.0), ("general", 2.0), ("accurate+paper", 3.0)):
+            if v == "accurate+paper" and case != "cube_to_sphere":
+                continue
+            for level, (n, w) in enumerate(((500, 1.0), (2000, 4.0), (8000, 16.0))):
+                # error ~ spacing^2 (spacing ~ n^-1/3)
+                cases.append({"case": case, "variant": v, "level": level, "particles": n,
+                              "spacing": 0.01 * (500 / n) ** (1 / 3), "error": err * k * (500 / n) ** (2 / 3),
+                              "error_name": "e", "wall_s": w, "steps": 10, "status": "ok",
                               "series": {"T": [0, 1, 2], "Z": [1, 1.5, 2]} if case == "dam_break" else None})
     for r in cases:
         if r["series"] is None:
             del r["series"]
-    peer_row = {"name": "SPlisHSPlasH WCSPH", "particles": 8000, "error": 0.07, "shift": 0.37,
-                "rms_raw": 0.43,
+    failed = next(r for r in cases if r["case"] == "cube_to_sphere" and r["variant"] == "general"
+                  and r["particles"] == 8000)
+    failed.update(error=None, status="failed", reason="3 particles thrown off")
+    peer_row = {"name": "SPlisHSPlasH WCSPH", "particles": 8000, "error": 0.07, "shift": 0.175,
+                "rms_shifted": 0.07, "rms_raw": 0.43,
                 "wall_s": 20.0, "steps": 100, "ms_per_step": 200.0, "dt": 0.00025,
                 "series": {"T": [0, 1, 2], "Z": [1, 1.6, 2.1]}}
     stab = [{"case": "stiff_K_x1", "ok": True, "status": "passed", "detail": "fine"},
@@ -68,11 +75,30 @@ def test_report_markdown_and_plots(tmp_path):
     for f in figs:
         assert (tmp_path / f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     res["meta"]["figures"] = figs
+    from app.validation import convergence
+
+    res["convergence"] = convergence.orders(res["cases"])
     md = report.markdown(res)
     assert "| dam_break | accurate | 8000 |" in md
-    assert "SPlisHSPlasH WCSPH, 8000 fluid particles: RMS dZ shifted 0.070" in md
+    assert "raw RMS dZ 0.430; at the fixed gate shift +0.175: 0.070" in md
     assert "| zero_particles | **no** | failed | a / b |" in md  # a pipe inside a cell is escaped
     assert "## Accurate against general" in md
+    # the failed run: no number, its reason, and no convergence order for its variant
+    assert "| cube_to_sphere | general | 8000 | **failed** |" in md and "failed: 3 particles thrown off" in md
+    orders = {(c["case"], c["variant"]): c["order"] for c in res["convergence"]}
+    assert orders[("dam_break", "accurate")] == pytest.approx(2.0)
+    assert orders[("cube_to_sphere", "general")] is None
+    assert "| dam_break | accurate | 3.97, 6.3, 10 | 0.0157, 0.0397, 0.1 | 2.00 |" in md
+    assert "| cube_to_sphere | general | 3.97, 6.3, 10 | -, 0.0397, 0.1 | - |" in md
+    assert "## Variant paper: the paper's curvature force" in md
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots()
+    report._error_axes(ax, "cube_to_sphere", res)  # the error plot's legend carries the orders
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    plt.close(fig)
+    assert labels == ["accurate, order 2.00", "general, 1 failed", "accurate+paper, order 2.00"]
+    assert "| cube_to_sphere | 8000 | 0.00787 | 0.0236 | 16.0 | 16.0 |" in md
 
 
 def test_peer_absent_gives_a_reason(monkeypatch):
@@ -159,15 +185,22 @@ def test_report_from_an_earlier_result(tmp_path, capsys):
 
 def test_job_list_full_and_quick():
     from app.cmd_validate import _jobs
-    from app.validation import CASES
+    from app.validation import CASES, EXTRA_VARIANTS, SURFACE_CASES
 
     full = _jobs(list(CASES), True, quick=False)
     quick = _jobs(list(CASES), True, quick=True)
     case_jobs = [j for j in full if j["kind"] == "case"]
-    assert len([j for j in case_jobs if "curvature" not in j]) == 6 * 3 * 2
-    assert {j["case"] for j in case_jobs if j.get("curvature")} == {"drop_oscillation", "laplace_pressure",
-                                                                    "cube_to_sphere"}
-    assert len([j for j in quick if j["kind"] == "case"]) == 6 * 2
+    levels = {c: len(__import__(f"app.validation.{c}", fromlist=["LEVELS"]).LEVELS) for c in CASES}
+    for c in ("drop_oscillation", "laplace_pressure", "cube_to_sphere"):
+        assert levels[c] == 4  # the finer level, R >= 14 spacings
+    assert len([j for j in case_jobs if "extra" not in j]) == 2 * sum(levels.values())
+    paper = [j for j in case_jobs if j.get("extra") == "paper"]
+    assert {j["case"] for j in paper} == set(SURFACE_CASES) and all(j["variant"] == "accurate" for j in paper)
+    assert len(paper) == sum(levels[c] for c in SURFACE_CASES)
+    for label, extra in EXTRA_VARIANTS.items():
+        n = sum(levels[c] for c in extra["cases"])
+        assert len([j for j in case_jobs if j.get("extra") == label]) == n
+    assert len([j for j in quick if j["kind"] == "case"]) == len(CASES) * 2
     assert any(j.get("entry") == "long_run_1000_steps" for j in quick)
     assert any(j.get("entry") == "long_run_100000_steps" for j in full)
 

@@ -79,14 +79,22 @@ def run_scene(scene: dict, t_end: float, frame: float, probe: Callable[[object],
     return run
 
 
-def row(case: str, variant: str, run: SimRun, error: float | None, error_name: str, **extra) -> dict:
-    """One result row: the JSON contract's keys first, then details."""
+def row(case: str, variant: str, run: SimRun, error: float | None, error_name: str,
+        reason: str | None = None, **extra) -> dict:
+    """One result row: the JSON contract's keys first, then details.
+
+    A row without an error (the simulation stopped, or the analysis refused the run: `reason`)
+    has status "failed" and says why in "reason"; it is never given a number.
+    """
+    value = None if error is None or not math.isfinite(error) else float(error)
+    why = run.failed or reason or (None if value is not None else "no error value")
     r = {
         "case": case,
         "variant": variant,
         "particles": run.particles,
-        "error": None if error is None or not math.isfinite(error) else float(error),
+        "error": value if why is None else None,
         "error_name": error_name,
+        "status": "ok" if why is None else "failed",
         "wall_s": round(run.wall_s, 3),
         "build_s": round(run.build_s, 3),
         "steps": run.steps,
@@ -96,6 +104,8 @@ def row(case: str, variant: str, run: SimRun, error: float | None, error_name: s
         "density_error_max": run.density_error_max,
         "max_speed": run.max_speed,
     }
+    if why:
+        r["reason"] = why
     if run.failed:
         r["failed"] = run.failed
     r.update(extra)

@@ -3,9 +3,11 @@
 The cube holds the volume of a 1 cm sphere. Its shape is followed with the ratio of the mean
 extent along the cube diagonals to that along the axes (sqrt 3 for the cube, 1 for a sphere);
 the error is the RMS of that ratio minus 1 over the last fifth of one l = 2 period (offset and
-wobble both count). Particles
-thrown off the body (beyond 1.5 times the cube's corner distance from the median centre) are
-counted and left out of the extents, which a single stray particle would otherwise decide.
+wobble both count). Particles thrown off the body (beyond 1.5 times the cube's corner distance
+from the median centre, at any sample) are left out of the extents, which a single stray particle
+would otherwise decide, and count as failure: a run that throws off any particle is reported as
+failed, with the count and its shape RMS in the details, not as a number. (Adding the thrown-off
+fraction to the shape error instead would hide it: 16 of 4096 particles adds 0.004.)
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from app.validation.drop_oscillation import RHO, SIGMA, STIFFNESS, rayleigh_omeg
 NAME = "cube_to_sphere"
 R = 0.01
 SIDE = (4.0 * math.pi / 3.0) ** (1.0 / 3.0) * R
-LEVELS = (10, 13, 16)  # particles along a side
+LEVELS = (10, 13, 16, 23)  # particles along a side (R = 0.62 level spacings: 6.2 ... 14.3)
 PERIOD = 2 * math.pi / rayleigh_omega(SIGMA, RHO, R)
 MU = RHO * R**2 / (27.0 * PERIOD / 3.0)  # Lamb time of l = 4 about its period
 T_END = PERIOD
@@ -57,6 +59,18 @@ def body(x: np.ndarray, side: float = SIDE) -> np.ndarray:
     return x[r <= 1.5 * 0.5 * math.sqrt(3.0) * side]
 
 
+def thrown_off(x: np.ndarray, side: float = SIDE) -> int:
+    """Particles outside the body (see body)."""
+    return len(x) - len(body(x, side))
+
+
+def shape_error(rms: float, thrown: int) -> tuple[float | None, str | None]:
+    """The case's error and the reason it has none: any particle thrown off fails the run."""
+    if thrown > 0:
+        return None, f"{thrown} particle{'s' if thrown > 1 else ''} thrown off"
+    return rms, None
+
+
 def run(level: int, variant: str) -> dict:
     sc = scene(level, variant)
 
@@ -73,8 +87,11 @@ def run(level: int, variant: str) -> dict:
     tail = t >= 0.8 * T_END - 1e-12
     final = float(y[tail].mean())
     rms = float(np.sqrt(np.mean((y[tail] - 1.0) ** 2)))
-    return row(NAME, variant, r, rms, "rms_extent_ratio_minus_1_late", ratio_start=float(y[0]),
+    thrown = int(max(q["ejected"] for q in r.samples))
+    error, reason = shape_error(rms, thrown)
+    return row(NAME, variant, r, error, "rms_extent_ratio_minus_1_late", reason=reason, shape_rms=rms,
+               thrown_off_fraction=thrown / max(1, r.particles), ratio_start=float(y[0]),
                ratio_final=final, ratio_min=float(y.min()), time_to_ratio_1_1=settle_time(t, y, 1.1),
                principal_axis_ratio_final=float(r.samples[-1]["axes"]),
-               ejected_max=int(max(q["ejected"] for q in r.samples)),
+               ejected_max=thrown,
                series={"t": thin(t.round(6).tolist()), "ratio": thin(y.round(5).tolist())})

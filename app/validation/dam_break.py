@@ -2,9 +2,10 @@
 
 A column of width a and height 2a (depth 0.7a) collapses along a tank of length 5a. The surge
 front Z = x/a (x from the back wall, largest x in the bottom band y < 1.5 spacings, as in the
-peer measurements) is compared with the table against T = t sqrt(2g/a). The error is the RMS of
-dZ with a fitted shift of the simulated clock (the experiment's gate took time to lift), the raw
-RMS is kept as well.
+peer measurements) is compared with the table against T = t sqrt(2g/a). The error is the raw
+RMS of dZ. Beside it, the RMS with the simulated clock delayed by one fixed gate-lift time,
+T = 0.175 (the experiment's gate took time to lift; the value is lethe's dam-break example's
+time correction), the same for every run and the peer; no shift is fitted per run.
 """
 
 from __future__ import annotations
@@ -24,7 +25,8 @@ TANK_H = 3.0 * A
 LEVELS = (8, 12, 20)  # particles across the column width
 STIFFNESS = 1000.0  # c = 31.6 m/s, the peer's WCSPH k = 1e6 (p = k (rho/rho0 - 1))
 XSPH = 0.1
-T_END = 4.1  # in units of sqrt(a / 2g); covers the table with a clock shift down to -0.75
+T_END = 3.6  # in units of sqrt(a / 2g); covers the table (to T = 3.33)
+GATE_SHIFT = 0.175  # T units: the gate's lift time, fixed for all runs
 FRAME = 0.005
 
 MM_T = np.array([0.41, 0.84, 1.19, 1.43, 1.63, 1.83, 1.98, 2.20, 2.32, 2.51, 2.65, 2.83, 2.98, 3.11, 3.33])
@@ -57,46 +59,36 @@ def front(x: np.ndarray, spacing: float, x_wall: float = 0.0, y_floor: float = 0
     return float((xs.max() - x_wall) / a)
 
 
-def mm_errors(T: np.ndarray, Z: np.ndarray, shifts: np.ndarray | None = None) -> dict:
-    """RMS of Z_sim - Z_mm at the table's T, raw and with the best clock shift.
+def _dz(T: np.ndarray, Z: np.ndarray, shift: float) -> np.ndarray | None:
+    """Z_sim - Z_mm at the table's points, the simulation read at T - shift; None if the run
+    covers fewer than 8 of them."""
+    tq = MM_T - shift
+    ok = (tq >= T[0]) & (tq <= T[-1])
+    if ok.sum() < 8:
+        return None
+    return np.interp(tq[ok], T, Z) - MM_Z[ok]
 
-    The shifted comparison evaluates the simulation at T - shift (shift > 0 delays it). Only
-    table points inside the simulated range count; at least 8 are needed.
-    """
+
+def mm_errors(T: np.ndarray, Z: np.ndarray, shift: float = GATE_SHIFT) -> dict:
+    """RMS of Z_sim - Z_mm at the table's T, raw and with the fixed clock shift (shift > 0
+    delays the simulation). Only table points inside the simulated range count; at least 8."""
     T, Z = np.asarray(T, np.float64), np.asarray(Z, np.float64)
-    if shifts is None:
-        shifts = np.arange(-0.75, 1.0 + 1e-9, 0.005)
-
-    def compare(shift: float):
-        tq = MM_T - shift
-        ok = (tq >= T[0]) & (tq <= T[-1])
-        if ok.sum() < 8:
-            return None
-        dz = np.interp(tq[ok], T, Z) - MM_Z[ok]
-        return dz
-
-    raw = compare(0.0)
+    raw = _dz(T, Z, 0.0)
     if raw is None:
         raise ValueError("mm_errors: the run covers fewer than 8 of the table's points")
-    best = None
-    for sft in shifts:
-        dz = compare(float(sft))
-        if dz is None:
-            continue
-        rms = float(np.sqrt(np.mean(dz**2)))
-        if best is None or rms < best[0] - 1e-12:
-            best = (rms, float(sft), dz)
-    rms_s, shift, dz_s = best
-    return {
+    dz_s = _dz(T, Z, shift)
+    out = {
         "rms_raw": float(np.sqrt(np.mean(raw**2))),
         "max_raw": float(np.abs(raw).max()),
         "mean_raw": float(raw.mean()),
-        "rms_shifted": rms_s,
-        "max_shifted": float(np.abs(dz_s).max()),
-        "shift": shift,
         "points_raw": int(len(raw)),
-        "points_shifted": int(len(dz_s)),
+        "shift": float(shift),
+        "rms_shifted": None, "max_shifted": None, "points_shifted": 0,
     }
+    if dz_s is not None:
+        out.update(rms_shifted=float(np.sqrt(np.mean(dz_s**2))), max_shifted=float(np.abs(dz_s).max()),
+                   points_shifted=int(len(dz_s)))
+    return out
 
 
 def run(level: int, variant: str) -> dict:
@@ -113,6 +105,6 @@ def run(level: int, variant: str) -> dict:
     try:
         e = mm_errors(T, Z)
     except ValueError as exc:
-        return row(NAME, variant, r, None, "rms_front_Z_shifted", note=str(exc))
-    return row(NAME, variant, r, e["rms_shifted"], "rms_front_Z_shifted", **e,
+        return row(NAME, variant, r, None, "rms_front_Z", reason=str(exc))
+    return row(NAME, variant, r, e["rms_raw"], "rms_front_Z", **e,
                series={"T": thin(T.round(4).tolist()), "Z": thin(Z.round(4).tolist())})

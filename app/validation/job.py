@@ -20,24 +20,26 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def run_job(spec: dict) -> dict:
-    """Run a job in this process. spec: {"kind": "case", "case", "level", "variant",
-    "curvature" (optional sim physics.surface_tension_model)} or {"kind": "stability", "entry", "quick"}."""
+    """Run a job in this process. spec: {"kind": "case", "case", "level", "variant", "extra" (optional,
+    a label of app.validation.EXTRA_VARIANTS)} or {"kind": "stability", "entry", "quick"}."""
     if spec["kind"] == "case":
-        from app.validation import common
+        from app.validation import EXTRA_VARIANTS, common
 
         mod = importlib.import_module(f"app.validation.{spec['case']}")
-        curv = spec.get("curvature")
+        extra = spec.get("extra")
+        overrides = dict(EXTRA_VARIANTS[extra]["physics"]) if extra else {}
         common.PHYSICS_OVERRIDES.clear()
-        if curv:
-            common.PHYSICS_OVERRIDES["surface_tension_model"] = curv
+        common.PHYSICS_OVERRIDES.update(overrides)
         try:
             r = mod.run(spec["level"], spec["variant"])
         finally:
             common.PHYSICS_OVERRIDES.clear()
         r["level"] = spec["level"]
-        if curv:
-            r["variant"] = f"{spec['variant']}+{curv}"
-            r["curvature"] = curv
+        r["spacing"] = mod.scene(spec["level"], spec["variant"])["fluid"]["spacing"]
+        if extra:
+            r["variant"] = variant_name(spec)
+            r["extra"] = extra
+            r["overrides"] = overrides
         return _with_backend(r)
     from app.validation import stability
 
@@ -45,6 +47,11 @@ def run_job(spec: dict) -> dict:
         if e.name == spec["entry"]:
             return _with_backend(stability.run_entry(e, spec.get("quick", False)))
     raise ValueError(f"unknown stability entry {spec['entry']!r}")
+
+
+def variant_name(spec: dict) -> str:
+    """The row's variant: the pressure form, plus "+label" for an extra variant."""
+    return spec["variant"] + (f"+{spec['extra']}" if spec.get("extra") else "")
 
 
 def _with_backend(r: dict) -> dict:

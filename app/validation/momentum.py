@@ -3,9 +3,9 @@
 The drop (R = 1 cm) moves at 5 cm/s and spins at 5 rad/s. It starts compressed (lattice shrunk
 by 2 %, 6 % above the rest density) so that pressure forces act as it expands. Linear momentum
 and the angular momentum about the centre of mass should keep their start values; the error is
-the larger of the two relative drifts (largest over the run), for the pressure forces alone. A
-second run with surface tension on measures that term's drift too (the CSF force is not
-pairwise antisymmetric). Equal particle masses, so momenta per unit mass are used.
+the larger of the two relative drifts (largest over the run), for the pressure forces alone
+(momentum_surface_tension is the same run with surface tension on). Equal particle masses, so
+momenta per unit mass are used.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from app.validation.common import row, run_scene, thin
-from app.validation.drop_oscillation import SIGMA, STIFFNESS
+from app.validation.drop_oscillation import STIFFNESS
 
 NAME = "momentum"
 R = 0.01
@@ -64,7 +64,8 @@ def compress(fluid) -> None:
     fluid.set_particles(x.astype(np.float32), v.astype(np.float32))
 
 
-def _measure(sc: dict):
+def measure(sc: dict):
+    """Run the scene from the compressed start; the run and its P(t), L(t) series."""
     def probe(state):
         p, l = momenta(state.positions, state.velocities)
         return {"t": state.time, "P": p.tolist(), "L": l.tolist()}
@@ -75,17 +76,15 @@ def _measure(sc: dict):
     return r, P, L
 
 
-def run(level: int, variant: str) -> dict:
-    r, P, L = _measure(scene(level, variant))
+def run(level: int, variant: str, sigma: float = 0.0, name: str = NAME) -> dict:
+    r, P, L = measure(scene(level, variant, sigma))
     dp, dl = drift(P), drift(L)
-    r_st, P_st, L_st = _measure(scene(level, variant, SIGMA))
     t = [q["t"] for q in r.samples]
-    return row(NAME, variant, r, None if r.failed else max(dp, dl), "max_rel_drift_P_L",
+    return row(name, variant, r, max(dp, dl), "max_rel_drift_P_L", sigma=sigma,
                drift_P=dp, drift_L=dl, P0=P[0].tolist(), L0=L[0].tolist(), P_end=P[-1].tolist(),
-               L_end=L[-1].tolist(), with_surface_tension={
-                   "sigma": SIGMA, "drift_P": drift(P_st), "drift_L": drift(L_st), "failed": r_st.failed,
-                   "wall_s": round(r_st.wall_s, 3)},
+               L_end=L[-1].tolist(),
                series={"t": thin([round(x, 5) for x in t]),
+                       "drift_P": thin(_rel(P).round(6).tolist()),
                        "drift_L": thin(_rel(L).round(6).tolist())})
 
 

@@ -6,7 +6,8 @@ import math
 import os
 import platform
 
-from app.validation import CASES, VARIANTS
+from app.validation import CASES, EXTRA_VARIANTS, VARIANTS
+from app.validation.convergence import lookup
 
 CASE_TITLES = {
     "dam_break": "Dam break (Martin & Moyce)",
@@ -14,21 +15,29 @@ CASE_TITLES = {
     "laplace_pressure": "Laplace pressure",
     "hydrostatic": "Hydrostatic column",
     "momentum": "Momentum drift",
+    "momentum_surface_tension": "Momentum drift, surface tension on",
     "cube_to_sphere": "Cube to sphere",
 }
 
 # per case: extra keys worth a column in the table, with a format
 DETAILS = {
-    "dam_break": [("rms_raw", "raw RMS {:.3f}"), ("shift", "shift {:+.3f}")],
-    "drop_oscillation": [("omega_ratio", "omega/omega_R {:.3f}"), ("decay_ratio", "decay/Lamb {:.2f}")],
-    "laplace_pressure": [("dp_ratio", "dp/(2 sigma/R) {:.3f}"),
+    "dam_break": [("rms_shifted", "RMS at the gate shift {:.3f}"), ("shift", "(shift {:+.3f})"),
+                  ("mean_raw", "mean dZ {:+.3f}")],
+    "drop_oscillation": [("omega_ratio", "omega/omega_R {:.3f}"), ("crossings", "{} crossings"),
+                         ("half_period_irregularity", "half periods within {:.0%}"),
+                         ("decay_ratio", "decay/Lamb {:.2f}")],
+    "laplace_pressure": [("dp_ratio", "p_in/(2 sigma/R) {:.3f}"),
+                         ("force_balance_ratio", "force balance F/(2 pi R sigma) {:.3f}"),
                          ("spurious_speed_max", "v_spurious {:.3g} m/s")],
     "hydrostatic": [("slope_ratio", "slope/(-rho g) {:.3f}"), ("slope_ratio_bulk", "bulk {:.3f}"),
                     ("bottom_ratio", "p_bottom/ref {:.3f}")],
     "momentum": [("drift_P", "dP {:.2g}"), ("drift_L", "dL {:.2g}")],
-    "cube_to_sphere": [("ratio_final", "late mean {:.3f}"), ("ratio_min", "min {:.3f}"),
-                       ("time_to_ratio_1_1", "t(ratio<1.1) {:.3f} s"), ("ejected_max", "thrown off {}")],
+    "momentum_surface_tension": [("drift_P", "dP {:.2g}"), ("drift_L", "dL {:.2g}")],
+    "cube_to_sphere": [("shape_rms", "shape RMS {:.3f}"), ("ratio_final", "late mean {:.3f}"),
+                       ("ratio_min", "min {:.3f}"), ("time_to_ratio_1_1", "t(ratio<1.1) {:.3f} s"),
+                       ("ejected_max", "thrown off {}")],
 }
+STYLES = ("o-", "s--", "^:", "d-.", "v-", "P--")
 
 
 def machine() -> str:
@@ -58,14 +67,23 @@ def _details(r: dict) -> str:
         v = r.get(key)
         if v is not None:
             parts.append(spec.format(v))
-    if r["case"] == "momentum" and isinstance(r.get("with_surface_tension"), dict):
-        st = r["with_surface_tension"]
-        parts.append(f"with sigma: dP {st['drift_P']:.2g}, dL {st['drift_L']:.2g}")
     if r.get("failed"):
         parts.append(f"stopped: {r['failed']}")
+    elif r.get("reason") and not r.get("error_message"):
+        parts.append(f"failed: {r['reason']}")
     if r.get("error_message"):
         parts.append(f"error: {r['error_message']}")
     return "; ".join(parts)
+
+
+def _error_cell(r: dict) -> str:
+    if r.get("error") is None and (r.get("status") == "failed" or r.get("error_message")):
+        return "**failed**"
+    return _fmt(r.get("error"))
+
+
+def _order_cell(o: float | None) -> str:
+    return "-" if o is None else f"{o:.2f}"
 
 
 def markdown(result: dict) -> str:
@@ -74,62 +92,23 @@ def markdown(result: dict) -> str:
     lines.append(f"Machine: {meta.get('machine', machine())}; backend {meta.get('backend', '?')}; "
                  f"{'quick (smallest resolution only)' if meta.get('quick') else 'full'} run; "
                  f"total {meta.get('total_s', 0):.0f} s wall. Wall time = time in `advance` "
-                 "(build, compile and sampling excluded).")
+                 "(build, compile and sampling excluded). A failed row has no error: its reason is in "
+                 "the details.")
     lines.append("")
     lines.append("![error against wall time](errors_vs_wall_time.png)")
     lines.append("")
     lines.append("| case | variant | particles | error | error measure | wall s | steps | details |")
     lines.append("|---|---|---|---|---|---|---|---|")
     for r in result["cases"]:
-        lines.append(f"| {r['case']} | {r['variant']} | {r.get('particles', '-')} | {_fmt(r.get('error'))} | "
+        lines.append(f"| {r['case']} | {r['variant']} | {r.get('particles', '-')} | {_error_cell(r)} | "
                      f"{r.get('error_name', '-')} | {_fmt(r.get('wall_s'), '{:.1f}')} | "
                      f"{r.get('steps', '-')} | "
-                     f"{_details(r)} |")
-    peer = result.get("peer")
-    if peer:
-        lines += ["", "## Peer: SPlisHSPlasH on the same dam break", ""]
-        if peer.get("error") is not None:
-            lines.append(f"{peer['name']}, {peer['particles']} fluid particles: RMS dZ shifted "
-                         f"{peer['error']:.3f} (shift {peer['shift']:+.3f}), raw {peer['rms_raw']:.3f}; "
-                         f"{peer['wall_s']:.1f} s wall for {peer['steps']} steps "
-                         f"({peer['ms_per_step']:.1f} ms/step, dt {peer['dt'] * 1000:.3g} ms).")
-        else:
-            lines.append(f"not run: {peer.get('reason', '?')}")
-    lines += ["", "## Accurate against general pressure form (finest resolution)", ""]
-    lines.append("| case | error accurate | error general | wall s accurate | wall s general |")
-    lines.append("|---|---|---|---|---|")
-    for case in CASES:
-        rows = {r["variant"]: r for r in result["cases"] if r["case"] == case}
-        best = {}
-        for v in VARIANTS:
-            cand = [r for r in result["cases"] if r["case"] == case and r["variant"] == v]
-            if cand:
-                best[v] = max(cand, key=lambda r: r.get("particles") or 0)
-        if not rows:
-            continue
-        a, g = best.get("accurate", {}), best.get("general", {})
-        lines.append(f"| {case} | {_fmt(a.get('error'))} | {_fmt(g.get('error'))} | "
-                     f"{_fmt(a.get('wall_s'), '{:.1f}')} | {_fmt(g.get('wall_s'), '{:.1f}')} |")
-    extra = [r for r in result["cases"] if r["variant"] not in VARIANTS]
-    if extra:
-        lines += ["", "## The paper's curvature force (accurate pressure form)", "",
-                  "`physics.surface_tension_model = \"paper\"` (-lap(rho)/|grad rho|) against the default "
-                  "surface stress, same levels:", "",
-                  "| case | particles | error stress | error paper | details paper |",
-                  "|---|---|---|---|---|"]
-        for r in extra:
-            base = [q for q in result["cases"] if q["case"] == r["case"] and q["variant"] == "accurate"
-                    and q.get("level") == r.get("level")]
-            lines.append(f"| {r['case']} | {r.get('particles', '-')} | "
-                         f"{_fmt(base[0].get('error')) if base else '-'} | {_fmt(r.get('error'))} | "
-                         f"{_details(r)} |")
-    if result.get("stability"):
-        lines += ["", "## Stability matrix", ""]
-        lines.append("| entry | ok | status | detail |")
-        lines.append("|---|---|---|---|")
-        for s in result["stability"]:
-            lines.append(f"| {s['case']} | {'yes' if s['ok'] else '**no**'} | {s.get('status', '-')} | "
-                         f"{s.get('detail', '').replace('|', '/')} |")
+                     f"{_details(r).replace('|', '/')} |")
+    lines += _convergence_lines(result)
+    lines += _peer_lines(result.get("peer"))
+    lines += _forms_lines(result)
+    lines += _extra_lines(result)
+    lines += _stability_lines(result.get("stability"))
     lines += ["", "## How each case is set up", ""]
     for case in CASES:
         if any(r["case"] == case for r in result["cases"]):
@@ -139,6 +118,90 @@ def markdown(result: dict) -> str:
     if figs:
         lines += ["", "## More plots", ""] + [f"![{f}]({f})" for f in figs]
     return "\n".join(lines) + "\n"
+
+
+def _convergence_lines(result: dict) -> list[str]:
+    conv = result.get("convergence") or []
+    if not conv:
+        return []
+    lines = ["", "## Convergence order (finest three levels)", "",
+             "Slope of log(error) against log(spacing): error ~ spacing^order, so > 0 converges. "
+             "None (-) with fewer than three levels or a failed run among them.", "",
+             "| case | variant | spacings (mm) | errors | order |", "|---|---|---|---|---|"]
+    for c in conv:
+        sp = ", ".join(f"{s * 1000:.3g}" for s in c["spacings"])
+        er = ", ".join(_fmt(e) for e in c["errors"])
+        lines.append(f"| {c['case']} | {c['variant']} | {sp} | {er} | {_order_cell(c['order'])} |")
+    return lines
+
+
+def _peer_lines(peer: dict | None) -> list[str]:
+    if not peer:
+        return []
+    lines = ["", "## Peer: SPlisHSPlasH on the same dam break", ""]
+    if peer.get("rms_raw") is not None:
+        at_gate = (f"; at the fixed gate shift {peer['shift']:+.3f}: {peer['rms_shifted']:.3f}"
+                   if peer.get("rms_shifted") is not None else "")
+        lines.append(f"{peer['name']}, {peer['particles']} fluid particles: raw RMS dZ {peer['rms_raw']:.3f}"
+                     f"{at_gate}; {peer['wall_s']:.1f} s wall for {peer['steps']} steps "
+                     f"({peer['ms_per_step']:.1f} ms/step, dt {peer['dt'] * 1000:.3g} ms).")
+    else:
+        lines.append(f"not run: {peer.get('reason', '?')}")
+    return lines
+
+
+def _forms_lines(result: dict) -> list[str]:
+    lines = ["", "## Accurate against general pressure form (finest resolution)", "",
+             "| case | error accurate | error general | order accurate | order general | wall s accurate | "
+             "wall s general |", "|---|---|---|---|---|---|---|"]
+    conv = result.get("convergence")
+    for case in CASES:
+        best = {}
+        for v in VARIANTS:
+            cand = [r for r in result["cases"] if r["case"] == case and r["variant"] == v]
+            if cand:
+                best[v] = max(cand, key=lambda r: r.get("particles") or 0)
+        if not best:
+            continue
+        a, g = best.get("accurate", {}), best.get("general", {})
+        lines.append(f"| {case} | {_error_cell(a) if a else '-'} | {_error_cell(g) if g else '-'} | "
+                     f"{_order_cell(lookup(conv, case, 'accurate'))} | "
+                     f"{_order_cell(lookup(conv, case, 'general'))} | "
+                     f"{_fmt(a.get('wall_s'), '{:.1f}')} | {_fmt(g.get('wall_s'), '{:.1f}')} |")
+    return lines
+
+
+def _extra_lines(result: dict) -> list[str]:
+    """One table per extra variant (EXTRA_VARIANTS, or any other "+label" rows) beside the default."""
+    labels = list(dict.fromkeys(r["variant"].split("+", 1)[1] for r in result["cases"]
+                                if "+" in (r.get("variant") or "")))
+    lines = []
+    for label in labels:
+        title = EXTRA_VARIANTS.get(label, {}).get("title", label)
+        lines += ["", f"## Variant {label}: {title} (accurate pressure form)", "",
+                  f"| case | particles | error default | error {label} | wall s default | wall s {label} | "
+                  f"details {label} |", "|---|---|---|---|---|---|---|"]
+        for r in (q for q in result["cases"] if q["variant"] == f"accurate+{label}"):
+            base = [q for q in result["cases"] if q["case"] == r["case"] and q["variant"] == "accurate"
+                    and q.get("level") == r.get("level")]
+            b = base[0] if base else {}
+            lines.append(f"| {r['case']} | {r.get('particles', '-')} | {_error_cell(b) if b else '-'} | "
+                         f"{_error_cell(r)} | {_fmt(b.get('wall_s'), '{:.1f}')} | "
+                         f"{_fmt(r.get('wall_s'), '{:.1f}')} | "
+                         f"{_details(r).replace('|', '/')} |")
+    return lines
+
+
+def _stability_lines(stab: list | None) -> list[str]:
+    if not stab:
+        return []
+    ok = sum(1 for s in stab if s.get("ok"))
+    lines = ["", "## Stability matrix", "", f"{ok} of {len(stab)} entries ok. A refusal is ok only where the "
+             "entry may refuse.", "", "| entry | ok | status | detail |", "|---|---|---|---|"]
+    for s in stab:
+        lines.append(f"| {s['case']} | {'yes' if s['ok'] else '**no**'} | {s.get('status', '-')} | "
+                     f"{s.get('detail', '').replace('|', '/')} |")
+    return lines
 
 
 def _widen(ax, decades: float = 1.0) -> None:
@@ -163,6 +226,39 @@ def _setup_text(case: str) -> str:
     return " ".join(doc.split())
 
 
+def _error_axes(ax, case: str, result: dict) -> None:
+    """One case's error against wall time, a line per variant labelled with its convergence order."""
+    present = list(dict.fromkeys(r["variant"] for r in result["cases"] if r["case"] == case))
+    present = [v for v in VARIANTS if v in present] + [v for v in present if v not in VARIANTS]
+    conv = result.get("convergence")
+    for v, style in zip(present, STYLES * 2, strict=False):
+        rs = sorted((r for r in result["cases"] if r["case"] == case and r["variant"] == v
+                     and r.get("error") is not None and r.get("wall_s")), key=lambda r: r["wall_s"])
+        n_failed = sum(1 for r in result["cases"] if r["case"] == case and r["variant"] == v
+                       and r.get("error") is None)
+        label = v + (f", order {lookup(conv, case, v):.2f}" if lookup(conv, case, v) is not None else "")
+        label += f", {n_failed} failed" if n_failed else ""
+        if rs:
+            ax.plot([r["wall_s"] for r in rs], [max(r["error"], 1e-12) for r in rs], style, label=label)
+            for r in rs:
+                ax.annotate(str(r["particles"]), (r["wall_s"], max(r["error"], 1e-12)), fontsize=7,
+                            textcoords="offset points", xytext=(3, 3))
+        elif n_failed:
+            ax.plot([], [], style, label=label)
+    peer = result.get("peer")
+    if case == "dam_break" and peer and peer.get("rms_raw") is not None and peer.get("wall_s"):
+        ax.plot([peer["wall_s"]], [peer["rms_raw"]], "r*", markersize=12, label=f"{peer['name']} (raw)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    _widen(ax)
+    ax.set_title(CASE_TITLES.get(case, case), fontsize=10)
+    ax.set_xlabel("wall time (s)")
+    names_err = {r["error_name"] for r in result["cases"] if r["case"] == case and r.get("error_name")}
+    ax.set_ylabel(", ".join(sorted(names_err)), fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+
+
 def plots(result: dict, folder: str) -> list[str]:
     """Write the PNGs into folder; returns their file names."""
     import matplotlib
@@ -177,28 +273,7 @@ def plots(result: dict, folder: str) -> list[str]:
         rows_n = math.ceil(len(cases) / cols)
         fig, axes = plt.subplots(rows_n, cols, figsize=(5 * cols, 4 * rows_n), squeeze=False)
         for ax, case in zip(axes.flat, cases, strict=False):
-            present = list(dict.fromkeys(r["variant"] for r in result["cases"] if r["case"] == case))
-            present = [v for v in VARIANTS if v in present] + [v for v in present if v not in VARIANTS]
-            for v, style in zip(present, ("o-", "s--", "^:", "d-."), strict=False):
-                rs = sorted((r for r in result["cases"] if r["case"] == case and r["variant"] == v
-                             and r.get("error") is not None and r.get("wall_s")), key=lambda r: r["wall_s"])
-                if rs:
-                    ax.plot([r["wall_s"] for r in rs], [max(r["error"], 1e-12) for r in rs], style, label=v)
-                    for r in rs:
-                        ax.annotate(str(r["particles"]), (r["wall_s"], max(r["error"], 1e-12)), fontsize=7,
-                                    textcoords="offset points", xytext=(3, 3))
-            peer = result.get("peer")
-            if case == "dam_break" and peer and peer.get("error") is not None:
-                ax.plot([peer["wall_s"]], [peer["error"]], "r*", markersize=12, label=peer["name"])
-            ax.set_xscale("log")
-            ax.set_yscale("log")
-            _widen(ax)
-            ax.set_title(CASE_TITLES.get(case, case), fontsize=10)
-            ax.set_xlabel("wall time (s)")
-            names_err = {r["error_name"] for r in result["cases"] if r["case"] == case}
-            ax.set_ylabel(", ".join(sorted(names_err)), fontsize=8)
-            ax.grid(True, which="both", alpha=0.3)
-            ax.legend(fontsize=7)
+            _error_axes(ax, case, result)
         for ax in list(axes.flat)[len(cases):]:
             ax.axis("off")
         fig.tight_layout()

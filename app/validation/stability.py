@@ -4,9 +4,11 @@ Each entry either passes (runs to its end with finite values, no particle throug
 silent explosion: max density ratio < 2, max speed under the entry's bound, and for closed
 scenes with gravity no energy gain over 5 % of g times the fluid's height) or is refused with a
 clear message (sim.ConfigError at build, sim.SimError while running, or ValueError from the
-set-up); both count as ok. Entries written to run record a refusal as "a run was expected".
-Recorded for every entry: max density ratio, max speed, energy drift, leaked particles, the time
-steps chosen and what limited them.
+set-up). A refusal is ok only for the entries that may refuse (fixed steps above the limit and
+degenerate inputs); for an entry written to run it is a failure ("a run was expected"). Every
+entry runs at cfl = 0.4; those written to run also at the shipped scenes' cfl = 0.6 (suffix
+_cfl0.6). Recorded for every entry: max density ratio, max speed, energy drift, leaked particles,
+the time steps chosen and what limited them.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -39,6 +41,10 @@ class Entry:
     sample_every: int = 1
     note: str = ""
     quick_scale: float = 0.5  # share of t_end run by --quick
+    cfl: float = 0.4  # physics.cfl of the entry's scene
+
+
+CFL_VALUES = (0.4, 0.6)  # sim's default and the shipped scenes' (app/scenes/glass.toml, kiosk-cpu.toml)
 
 
 # --- base scenes -----------------------------------------------------------------------------
@@ -192,6 +198,9 @@ def entries(quick: bool = False) -> list[Entry]:
                    lambda: tank(spacing=0.02, block={"min": [-0.15, 0.0, -0.05], "max": [-0.05, 0.1, 0.05]}),
                    0.0, frame=0.05, energy_gate=True, min_steps=steps, sample_every=20,
                    note=f"{steps} steps, energy bounded"))
+    # the entries written to run, again at the shipped scenes' larger step
+    e += [replace(x, name=f"{x.name}_cfl{c:g}", cfl=c, note=f"{x.note}; cfl {c:g}")
+          for c in CFL_VALUES[1:] for x in e if not x.may_refuse]
     return e
 
 
@@ -238,6 +247,7 @@ def run_entry(entry: Entry, quick: bool = False) -> dict:
     t0 = time.perf_counter()
     try:
         scene = entry.scene()
+        scene["physics"] = {**scene.get("physics", {}), "cfl": entry.cfl}
         cfg = sim.PhysicsConfig.from_scene(scene)
         fluid = sim.build(cfg)
         if entry.setup is not None:
@@ -330,10 +340,11 @@ def _metrics(m: dict) -> dict:
 def _refused(out: dict, entry: Entry, e: Exception, t0: float) -> dict:
     msg = f"{type(e).__name__}: {e}"
     out["wall_s"] = round(time.perf_counter() - t0, 3)
-    # The issue's rule: passed, or refused with a clear message. Entries written to run (the
-    # stiff K x n with dt auto, sigma/mu x 100, the container motions, the long run) say so.
+    # Passed, or refused with a clear message where refusing is allowed. An entry written to run
+    # (the stiff K x n with dt auto, sigma/mu x 100, the container motions, the long run) that is
+    # refused has failed: the set-up it stands for would not run in the kiosk either.
     out["status"] = "refused"
-    out["ok"] = bool(str(e).strip())
+    out["ok"] = entry.may_refuse and bool(str(e).strip())
     out["expected"] = "run or refuse" if entry.may_refuse else "run"
     out["detail"] = ("refused: " if entry.may_refuse else "refused (a run was expected): ") + msg
     return out
