@@ -213,7 +213,7 @@ class Renderer:
         if p.shape[0] > 0:
             plan = self.build_volume(p)
             self._plan = plan
-            self._tile_ranges(plan)
+            tiled = self._tile_ranges(plan)
             ti.sync()
             far = plan.origin + (np.array(plan.dims) - 1) * plan.voxel
             rects.append(self._screen_rect(_corners(plan.origin, far)))
@@ -223,23 +223,40 @@ class Renderer:
             rects.append(self._screen_rect(cc))
         clear = _union([r for r in rects if r is not None])
         self.keep_clear = None if clear is None else ScreenRect(*clear, self.width, self.height)
-        rects.append(self._shadow_rect(p, cargs))
+        if p.shape[0] > 0 and tiled:  # the water can only show in the tiles that hold its surface
+            rects[0] = _intersect(rects[0], self._surface_tiles_rect())
         rect = _union([r for r in rects if r is not None])
-        # The kernel writes every pixel (the background outside rect), on every backend.
+        shadow_rect = self._shadow_rect(p, cargs) or (0, 0, 0, 0)
+        self._ip[tracer.IP_SHADOW_RECT:tracer.IP_SHADOW_RECT + 4] = shadow_rect
+        # The kernel writes every pixel (the background outside both rects), on every backend.
         self._trace(out, p.shape[0] > 0, plan, cargs, rect or (0, 0, 0, 0))
         t2 = time.perf_counter()
         self.timings = {"ms_volume": (t1 - t0) * 1e3, "ms_raycast": (t2 - t1) * 1e3}
         return out
 
-    def _tile_ranges(self, plan: volume.GridPlan) -> None:
+    def _tile_ranges(self, plan: volume.GridPlan) -> bool:
+        """Per-tile depth ranges of the surface; False when every tile got the full range."""
         c = self.camera
         if self.use_tiles:
             tracer.clear_tiles(self.tmin, self.tmax, self.n_tiles, 0)
             near = tracer.tile_ranges(self.cells, self.tmin, self.tmax, plan.cells, plan.origin, plan.voxel,
                                       self.width, self.height, *self._cam_args[:4], c.tan_half)
             if not near:
-                return
+                return True
         tracer.clear_tiles(self.tmin, self.tmax, self.n_tiles, 1)
+        return False
+
+    def _surface_tiles_rect(self) -> tuple[int, int, int, int] | None:
+        """Pixel rectangle of the tiles whose depth range is not empty (None: no such tile)."""
+        tw = -(-self.width // tracer.TILE)
+        lo = self.tmin.to_numpy().view(np.float32)
+        hi = self.tmax.to_numpy().view(np.float32)
+        rows, cols = np.nonzero((lo < hi).reshape(-1, tw))
+        if rows.size == 0:
+            return None
+        t = tracer.TILE
+        return (int(cols.min()) * t, int(rows.min()) * t, min(self.width, (int(cols.max()) + 1) * t),
+                min(self.height, (int(rows.max()) + 1) * t))
 
     def _shadow_rect(self, p: np.ndarray, cargs) -> tuple[int, int, int, int] | None:
         """Build this frame's contact shadow; the pixels it can darken (None: no shadow)."""
@@ -287,6 +304,14 @@ class Renderer:
         tracer.trace(out, self.bg, self.env, self.shadow, self.dens, self.grad, self.occ, self.tmin,
                      self.tmax, fp, ip, rc.refraction == "two_surface", rc.absorbs, rc.container)
         ti.sync()
+
+
+def _intersect(a, b):
+    """Overlap of two (x0, y0, x1, y1) rectangles, None when either is None or they miss."""
+    if a is None or b is None:
+        return None
+    r = (max(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), min(a[3], b[3]))
+    return r if r[0] < r[2] and r[1] < r[3] else None
 
 
 def _union(rects: list) -> tuple[int, int, int, int] | None:

@@ -14,9 +14,18 @@ template arguments.
 
 import taichi as ti
 
+from render.exits import (
+    EXIT_BASE,
+    EXIT_NONE,
+    KIND_BOX,
+    KIND_GLASS,
+    KIND_NONE,
+    container_exit,
+    inside_all_the_way,
+)
 from render.optics import ENTER_RATIO, LEAVE_RATIO, fresnel_exact, reflect, refract, schlick
 from render.studio import FP_TABLE_END, FP_TABLE_ON, FP_TABLE_Y, env_lookup, shadow_at, world
-from render.volume import B1, BLOCK, CELL, EMPTY, F1, FULL, MIXED, V1, vidx
+from render.volume import B1, BLOCK, CELL, EMPTY, F1, FULL, MIXED, V1, sample
 
 INF = 1e30
 GLASS_RATIO = 1.0 / 1.5  # air into glass
@@ -25,7 +34,6 @@ GLASS_ABSORB = 25.0  # 1/m; makes grazing walls darker so the outline reads
 GLASS_TINT = (0.97, 0.99, 0.98)
 RIM = 0.003  # m: band at the glass's lip and the box's edges drawn as frosted
 BASE = 2  # marks the glass's base in the rim flags: no grazing-angle mirror (it stands on the table)
-KIND_NONE, KIND_GLASS, KIND_BOX = 0, 1, 2
 V2 = ti.types.ndarray(dtype=ti.math.vec3, ndim=2)
 V3 = ti.types.ndarray(dtype=ti.math.vec3, ndim=3)
 U3 = ti.types.ndarray(dtype=ti.u8, ndim=3)
@@ -57,25 +65,6 @@ def safe_dir(d):
     """Avoid exact zero components so 1/d stays finite."""
     e = 1e-7
     return ti.Vector([ti.select(ti.abs(d[a]) < e, e, d[a]) for a in ti.static(range(3))])
-
-
-@ti.func
-def sample(dens: ti.template(), p, dims):
-    """Trilinear sample of a scalar or vector volume at voxel coordinates p."""
-    hi = ti.Vector([dims[0] - 1.0001, dims[1] - 1.0001, dims[2] - 1.0001])
-    q = ti.min(ti.max(p, 0.0), hi)
-    i = ti.cast(q, ti.i32)
-    f = q - i
-    sz = dims[2]
-    sy = dims[1] * dims[2]
-    b = vidx(i[0], i[1], i[2], dims)
-    c00 = dens[b] * (1.0 - f[2]) + dens[b + 1] * f[2]
-    c01 = dens[b + sz] * (1.0 - f[2]) + dens[b + sz + 1] * f[2]
-    c10 = dens[b + sy] * (1.0 - f[2]) + dens[b + sy + 1] * f[2]
-    c11 = dens[b + sy + sz] * (1.0 - f[2]) + dens[b + sy + sz + 1] * f[2]
-    c0 = c00 * (1.0 - f[1]) + c01 * f[1]
-    c1 = c10 * (1.0 - f[1]) + c11 * f[1]
-    return c0 * (1.0 - f[0]) + c1 * f[0]
 
 
 @ti.func
@@ -174,10 +163,36 @@ def surface_normal(grad: ti.template(), p, dims, d):
 
 
 @ti.func
+def back_surface(fp: ti.template(), dens: ti.template(), grad: ti.template(), occ: ti.template(), kind,
+                 p1, p1m, d2, dims, blocks, iso, step, nbisect, voxel):
+    """(t in voxels, normal facing the ray) where the refracted ray p1 + t d2 leaves the water:
+    at the container's wall or the table when the water fills the way there (render.exits),
+    else the marched iso-surface (or the grid's edge when none is found)."""
+    t_m, n_out, side = container_exit(p1m, d2, kind, _vec3(fp, FP_CPOS), fp[FP_CYAW], fp[FP_CRAD],
+                                      fp[FP_CHEIGHT], _vec3(fp, FP_CSIZE))
+    if fp[FP_TABLE_ON] > 0.5 and d2.y < 0.0:
+        t_tab = (fp[FP_TABLE_Y] - p1m.y) / d2.y
+        if t_tab < t_m:
+            t_m, n_out, side = t_tab, ti.Vector([0.0, -1.0, 0.0]), EXIT_BASE
+    t2 = t_m / voxel
+    n2 = -n_out  # facing the ray coming from inside
+    if side == EXIT_NONE or inside_all_the_way(dens, p1, d2, t2, dims, iso) == 0:
+        hi = ti.Vector([dims[0] - 1.0, dims[1] - 1.0, dims[2] - 1.0])
+        _t0, t_out = box_span(p1, d2, hi)
+        found, t2 = march(dens, occ, p1, d2, 0.05, t_out, dims, blocks, iso, step * INNER_STEP, nbisect, True)
+        n2 = -d2
+        if found:
+            n2 = surface_normal(grad, p1 + t2 * d2, dims, d2)
+        else:
+            t2 = t_out
+    return t2, n2
+
+
+@ti.func
 def shade_water(env: ti.template(), shadow: ti.template(), fp: ti.template(), n_shadow,
                 dens: ti.template(), grad: ti.template(), occ: ti.template(),
                 ov, d, t_hit, dims, blocks, iso, step, nbisect, origin,
-                voxel, absorption, two_surface: ti.template(), absorbs: ti.template()):
+                voxel, absorption, kind, two_surface: ti.template(), absorbs: ti.template()):
     """Colour at the front surface point (paper 4.2, Steps 2-7, plus Beer-Lambert absorption).
     Rays leaving the water see the studio (table and shadow) or the environment (studio.world)."""
     p1 = ov + t_hit * d
@@ -191,31 +206,24 @@ def shade_water(env: ti.template(), shadow: ti.template(), fp: ti.template(), n_
     inner = ti.Vector([0.0, 0.0, 0.0])
     path = 0.0  # voxels travelled inside the fluid
     if ti.static(two_surface):
-        hi = ti.Vector([dims[0] - 1.0, dims[1] - 1.0, dims[2] - 1.0])
-        _t0, t_out = box_span(p1, d2, hi)
-        found, t2 = march(dens, occ, p1, d2, 0.05, t_out, dims, blocks, iso, step * INNER_STEP, nbisect, True)
-        if found == 0:
-            t2 = t_out
+        t2, n2 = back_surface(fp, dens, grad, occ, kind, p1, p1m, d2, dims, blocks, iso, step, nbisect, voxel)
         path = t2
         p2 = p1 + t2 * d2
-        # normal facing the ray coming from inside
-        n2 = -d2
-        if found:
-            n2 = surface_normal(grad, p2, dims, d2)
         cos2 = -n2.dot(d2)
         r_out = fresnel_exact(cos2, LEAVE_RATIO)
         p2m = origin + p2 * voxel
         far = (t_hit + t2) * voxel
-        refl2 = world(env, shadow, fp, n_shadow, p2m, reflect(d2, n2), far)
-        d3, k = refract(d2, n2, LEAVE_RATIO)
-        refr2 = refl2
-        if k > 0.0:
-            refr2 = world(env, shadow, fp, n_shadow, p2m, d3.normalized(), far)
-        inner = r_out * refl2 + (1.0 - r_out) * refr2
         if fp[FP_TABLE_ON] > 0.5 and p2m.y < fp[FP_TABLE_Y] + voxel and d2.y < 0.0:
             # the water's underside rests on the table (or the glass's base): no air gap there,
             # so no reflection off it, the ray goes on into the table
             inner = world(env, shadow, fp, n_shadow, p2m, d2, far)
+        else:
+            refl2 = world(env, shadow, fp, n_shadow, p2m, reflect(d2, n2), far)
+            d3, k = refract(d2, n2, LEAVE_RATIO)
+            refr2 = refl2
+            if k > 0.0:
+                refr2 = world(env, shadow, fp, n_shadow, p2m, d3.normalized(), far)
+            inner = r_out * refl2 + (1.0 - r_out) * refr2
     else:
         inner = world(env, shadow, fp, n_shadow, p1m, d2, t_hit * voxel)
         if ti.static(absorbs):
@@ -418,8 +426,8 @@ FP_ORIGIN, FP_VOXEL, FP_ISO, FP_STEP, FP_ABSORB = 13, 16, 17, 18, 19
 FP_CPOS, FP_CYAW, FP_CRAD, FP_CHEIGHT, FP_CSIZE = 22, 25, 26, 27, 28
 FP_SIZE = FP_TABLE_END  # 31 .. FP_TABLE_END - 1: the studio's table and shadow map (render.studio)
 IP_W, IP_H, IP_FLUID, IP_DIMS, IP_BLOCKS, IP_BISECT, IP_KIND, IP_RECT = 0, 1, 2, 3, 6, 9, 10, 11
-IP_SHADOW_N = 15
-IP_SIZE = 16
+IP_SHADOW_N, IP_SHADOW_RECT = 15, 16
+IP_SIZE = 20
 I1 = ti.types.ndarray(dtype=ti.i32, ndim=1)
 
 
@@ -442,34 +450,38 @@ def trace(out: U3, bg: V2, env: V3, shadow: S2, dens: F1, grad: V1, occ: B1, tmi
     dims = _ivec3(ip, IP_DIMS)
     blocks = _ivec3(ip, IP_BLOCKS)
     rect = ti.Vector([ip[IP_RECT], ip[IP_RECT + 1], ip[IP_RECT + 2], ip[IP_RECT + 3]])
+    srect = ti.Vector([ip[IP_SHADOW_RECT + k] for k in ti.static(range(4))])
     eye, fwd, right, up = _vec3(fp, FP_EYE), _vec3(fp, FP_FWD), _vec3(fp, FP_RIGHT), _vec3(fp, FP_UP)
     tan_half, voxel, iso, step = fp[FP_TAN], fp[FP_VOXEL], fp[FP_ISO], fp[FP_STEP]
     origin, absorption = _vec3(fp, FP_ORIGIN), _vec3(fp, FP_ABSORB)
     cpos, csize = _vec3(fp, FP_CPOS), _vec3(fp, FP_CSIZE)
     cyaw, crad, cheight = fp[FP_CYAW], fp[FP_CRAD], fp[FP_CHEIGHT]
-    # Only pixels inside rect (x0, y0, x1, y1) can show fluid, container or shadow; the others
-    # take the baked background. Every pixel of `out` is written here: on a GPU the kernel sees
-    # a device copy of `out`, so anything the host put there beforehand is not what it holds.
+    # Only pixels inside rect (x0, y0, x1, y1) can show fluid or container, only those inside
+    # srect the shadow; the others take the baked background. Every pixel of `out` is written
+    # here: on a GPU the kernel sees a device copy of `out`, not what the host put there.
     for y, x in ti.ndrange(h, w):
         col = bg[y, x]
-        if rect[0] <= x < rect[2] and rect[1] <= y < rect[3]:
+        traced = rect[0] <= x < rect[2] and rect[1] <= y < rect[3]
+        shaded = n_shadow > 0 and srect[0] <= x < srect[2] and srect[1] <= y < srect[3]
+        if traced or shaded:
             d = safe_dir(camera_ray(x, y, w, h, fwd, right, up, tan_half))
             t_table = INF  # metres: the table top hides whatever lies below it
             if fp[FP_TABLE_ON] > 0.5 and d.y < 0.0 and eye.y > table_y:
                 t_table = (table_y - eye.y) / d.y
-                if n_shadow > 0:  # the baked table, shadowed
+                if shaded:  # the baked table, shadowed
                     col = col * shadow_at(shadow, fp, n_shadow, eye + t_table * d)
-            t_water = INF  # metres
-            if has_fluid:
-                tile = (y // TILE) * ((w + TILE - 1) // TILE) + x // TILE
-                t_water, col = _water(env, shadow, fp, n_shadow, dens, grad, occ, tmin[tile], tmax[tile], eye,
-                                      d, t_table, col, dims, blocks, iso, step, nbisect, origin, voxel,
-                                      absorption, two_surface, absorbs)
-            if ti.static(container):
-                if kind != KIND_NONE:
-                    t_limit = ti.min(t_water, t_table * 1.0001)  # a base standing on the table still shows
-                    col = composite_container(env, eye, d, col, t_limit, kind, cpos, cyaw, crad, cheight,
-                                              csize)
+            if traced:
+                t_water = INF  # metres
+                if has_fluid:
+                    tile = (y // TILE) * ((w + TILE - 1) // TILE) + x // TILE
+                    t_water, col = _water(env, shadow, fp, n_shadow, dens, grad, occ, tmin[tile], tmax[tile],
+                                          eye, d, t_table, col, dims, blocks, iso, step, nbisect, origin,
+                                          voxel, absorption, kind, two_surface, absorbs)
+                if ti.static(container):
+                    if kind != KIND_NONE:
+                        t_limit = ti.min(t_water, t_table * 1.0001)  # a base on the table still shows
+                        col = composite_container(env, eye, d, col, t_limit, kind, cpos, cyaw, crad,
+                                                  cheight, csize)
         for c in ti.static(range(3)):
             out[y, x, c] = ti.cast(ti.min(ti.max(col[c], 0.0), 1.0) * 255.0 + 0.5, ti.u8)
 
@@ -477,7 +489,8 @@ def trace(out: U3, bg: V2, env: V3, shadow: S2, dens: F1, grad: V1, occ: B1, tmi
 @ti.func
 def _water(env: ti.template(), shadow: ti.template(), fp: ti.template(), n_shadow, dens: ti.template(),
            grad: ti.template(), occ: ti.template(), tile_min, tile_max, eye, d, t_table, col, dims, blocks,
-           iso, step, nbisect, origin, voxel, absorption, two_surface: ti.template(), absorbs: ti.template()):
+           iso, step, nbisect, origin, voxel, absorption, kind, two_surface: ti.template(),
+           absorbs: ti.template()):
     """(distance to the water's front surface in m or INF, the colour there or `col`)."""
     t_water = INF
     ov = (eye - origin) / voxel
@@ -490,7 +503,7 @@ def _water(env: ti.template(), shadow: ti.template(), fp: ti.template(), n_shado
         if found:
             t_water = th * voxel
             col = shade_water(env, shadow, fp, n_shadow, dens, grad, occ, ov, d, th, dims, blocks,
-                              iso, step, nbisect, origin, voxel, absorption, two_surface, absorbs)
+                              iso, step, nbisect, origin, voxel, absorption, kind, two_surface, absorbs)
     return t_water, col
 
 

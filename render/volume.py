@@ -74,6 +74,25 @@ def vidx(i, j, k, dims):
     return (i * dims[1] + j) * dims[2] + k
 
 
+@ti.func
+def sample(dens: ti.template(), p, dims):
+    """Trilinear sample of a scalar or vector volume at voxel coordinates p."""
+    hi = ti.Vector([dims[0] - 1.0001, dims[1] - 1.0001, dims[2] - 1.0001])
+    q = ti.min(ti.max(p, 0.0), hi)
+    i = ti.cast(q, ti.i32)
+    f = q - i
+    sz = dims[2]
+    sy = dims[1] * dims[2]
+    b = vidx(i[0], i[1], i[2], dims)
+    c00 = dens[b] * (1.0 - f[2]) + dens[b + 1] * f[2]
+    c01 = dens[b + sz] * (1.0 - f[2]) + dens[b + sz + 1] * f[2]
+    c10 = dens[b + sy] * (1.0 - f[2]) + dens[b + sy + 1] * f[2]
+    c11 = dens[b + sy + sz] * (1.0 - f[2]) + dens[b + sy + sz + 1] * f[2]
+    c0 = c00 * (1.0 - f[1]) + c01 * f[1]
+    c1 = c10 * (1.0 - f[1]) + c11 * f[1]
+    return c0 * (1.0 - f[0]) + c1 * f[0]
+
+
 @ti.kernel
 def clear_counts(counts: I1, total: ti.i32):
     for i in range(total):
