@@ -192,7 +192,11 @@ def _write(result: dict, out: Path, force: bool) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=".validation-", dir=out.parent))
     try:
-        figs = report.plots(result, str(tmp))
+        try:
+            figs = report.plots(result, str(tmp))
+        except Exception as e:  # noqa: BLE001 - the numbers matter more than the pictures
+            log.error("validate: plots failed (%s: %s); writing the report without them", type(e).__name__, e)
+            figs = []
         result["meta"]["figures"] = figs
         (tmp / "validation.json").write_text(json.dumps(result, indent=1))
         (tmp / "report.md").write_text(report.markdown(result))

@@ -98,6 +98,10 @@ def test_report_markdown_and_plots(tmp_path):
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     plt.close(fig)
     assert labels == ["accurate, order 2.00", "general, 1 failed", "accurate+paper, order 2.00"]
+    for r in res["cases"]:  # a case where every run failed still plots
+        r.update(error=None, status="failed", reason="x")
+    res["peer"] = None
+    assert report.plots(res, str(tmp_path))[0] == "errors_vs_wall_time.png"
     assert "| cube_to_sphere | 8000 | 0.00787 | 0.0236 | 16.0 | 16.0 |" in md
 
 

@@ -231,6 +231,7 @@ def _error_axes(ax, case: str, result: dict) -> None:
     present = list(dict.fromkeys(r["variant"] for r in result["cases"] if r["case"] == case))
     present = [v for v in VARIANTS if v in present] + [v for v in present if v not in VARIANTS]
     conv = result.get("convergence")
+    plotted = 0
     for v, style in zip(present, STYLES * 2, strict=False):
         rs = sorted((r for r in result["cases"] if r["case"] == case and r["variant"] == v
                      and r.get("error") is not None and r.get("wall_s")), key=lambda r: r["wall_s"])
@@ -239,6 +240,7 @@ def _error_axes(ax, case: str, result: dict) -> None:
         label = v + (f", order {lookup(conv, case, v):.2f}" if lookup(conv, case, v) is not None else "")
         label += f", {n_failed} failed" if n_failed else ""
         if rs:
+            plotted += len(rs)
             ax.plot([r["wall_s"] for r in rs], [max(r["error"], 1e-12) for r in rs], style, label=label)
             for r in rs:
                 ax.annotate(str(r["particles"]), (r["wall_s"], max(r["error"], 1e-12)), fontsize=7,
@@ -247,10 +249,14 @@ def _error_axes(ax, case: str, result: dict) -> None:
             ax.plot([], [], style, label=label)
     peer = result.get("peer")
     if case == "dam_break" and peer and peer.get("rms_raw") is not None and peer.get("wall_s"):
+        plotted += 1
         ax.plot([peer["wall_s"]], [peer["rms_raw"]], "r*", markersize=12, label=f"{peer['name']} (raw)")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    _widen(ax)
+    if plotted:
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        _widen(ax)
+    else:
+        ax.text(0.5, 0.5, "every run failed", ha="center", va="center", transform=ax.transAxes)
     ax.set_title(CASE_TITLES.get(case, case), fontsize=10)
     ax.set_xlabel("wall time (s)")
     names_err = {r["error_name"] for r in result["cases"] if r["case"] == case and r.get("error_name")}
