@@ -336,28 +336,18 @@ def container_hits(o, d, kind, cpos, cyaw, crad, cheight, csize):
 def composite_container(env: ti.template(), o, d, behind, t_limit, kind, cpos,
                         cyaw, crad, cheight, csize):
     ts, ns, rims = container_hits(o, d, kind, cpos, cyaw, crad, cheight, csize)
+    # three compare-and-swaps put the crossings front to back, then each is composited in turn
+    order = ti.Vector([0, 1, 2])
+    for a, b in ti.static(((0, 1), (1, 2), (0, 1))):
+        if ts[order[b]] < ts[order[a]]:
+            order[a], order[b] = order[b], order[a]
     acc = ti.Vector([0.0, 0.0, 0.0])
     trans = ti.Vector([1.0, 1.0, 1.0])
-    last = -1.0
-    crossings = 0
     for s in ti.static(range(3)):
-        crossings += ti.select(ts[s] < t_limit, 1, 0)
-    for _ in range(crossings):  # front to back: pick the nearest wall not yet composited
-        best = -1
-        tb = INF
-        for s in ti.static(range(3)):
-            if last < ts[s] < tb and ts[s] < t_limit:
-                tb = ts[s]
-                best = s
-        if best >= 0:
-            n = ti.Vector([0.0, 0.0, 0.0])
-            rim = 0
-            for s in ti.static(range(3)):
-                if s == best:
-                    n = ti.Vector([ns[s, 0], ns[s, 1], ns[s, 2]])
-                    rim = rims[s]
-            acc, trans = glass_layer(env, d, o + tb * d, n, rim, acc, trans)
-            last = tb
+        i = order[s]
+        if ts[i] < t_limit:
+            n = ti.Vector([ns[i, 0], ns[i, 1], ns[i, 2]])
+            acc, trans = glass_layer(env, d, o + ts[i] * d, n, rims[i], acc, trans)
     return acc + trans * behind
 
 
