@@ -102,3 +102,13 @@ def test_webcam_applies_the_configured_settings_when_it_opens():
         sources.configure_cameras(CameraSettings())
     assert opened[0].get(cv2.CAP_PROP_EXPOSURE) == 50.0
     assert opened[0].get(cv2.CAP_PROP_AUTO_EXPOSURE) == 1.0
+
+
+def test_doctor_line_says_exposure_gain_and_what_the_scene_got():
+    from app.cmd_doctor import _exposure_line
+
+    assert _exposure_line(FakeCap(), CameraSettings()) == "exposure auto 33.3 ms, gain 10"
+    line = _exposure_line(FakeCap(), CameraSettings(exposure_ms=8.0))
+    assert line == "exposure auto 33.3 ms, gain 10; scene exposure 8 ms: set"
+    refused = _exposure_line(FakeCap(manual=-1.0), CameraSettings(exposure_ms=8.0))
+    assert "scene exposure 8 ms: refused" in refused

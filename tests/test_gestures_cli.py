@@ -96,3 +96,31 @@ def test_record_bad_input(tmp_path):
     r = app("record", "--source", "missing.mp4", "--out", tmp_path / "nofolder" / "x.jsonl")
     assert r.returncode == 2 and "does not exist" in r.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_report_per_set_json(media, tmp_path):
+    import os
+
+    env = dict(os.environ, WATERDROP_GESTURE_CACHE=str(tmp_path))
+    args = ["gestures", "--report", "--sets", "near,far", "--clips", "1", "--tracker", "plain",
+            "--no-signers", "--workers", "1"]
+    run = lambda *extra: subprocess.run([sys.executable, "-m", "app", *args, *extra], cwd=REPO,  # noqa: E731
+                                        capture_output=True, text=True, timeout=300, env=env)
+    r = run("--json")
+    assert r.returncode == 0, r.stderr[-2000:]
+    out = json.loads(r.stdout)
+    assert set(out["sets"]) == {"near", "far"} and out["seed"] == 3
+    for row in out["sets"].values():
+        assert row["clips"] == 1 and {"precision", "recall"} <= set(row["wave"])
+        assert row["tracker_ms"]["mean"] > 0 and len(row["per_clip"]) == 1
+    assert len(list(tmp_path.glob("clip-*.json"))) == 2  # landmarks cached outside the repository
+    table = run()  # from the cache this time
+    assert table.returncode == 0 and "| near | 1 |" in table.stdout and "| far | 1 |" in table.stdout
+
+
+@pytest.mark.parametrize("extra, words", [(["--sets", "moon"], "unknown set moon"),
+                                          (["--clips", "0"], "--clips")])
+def test_report_bad_arguments(extra, words):
+    r = app("gestures", "--report", *extra)
+    assert r.returncode == 2 and r.stderr.strip().splitlines()[-1].startswith("waterdrop: error:")
+    assert words in r.stderr
