@@ -25,6 +25,7 @@ DETAILS = {
                   ("mean_raw", "mean dZ {:+.3f}")],
     "drop_oscillation": [("omega_ratio", "omega/omega_R {:.3f}"), ("crossings", "{} crossings"),
                          ("half_period_irregularity", "half periods within {:.0%}"),
+                         ("omega_fit", "fitted omega {:.3g} rad/s"), ("omega_theory", "(Rayleigh {:.3g})"),
                          ("decay_ratio", "decay/Lamb {:.2f}")],
     "laplace_pressure": [("dp_ratio", "p_in/(2 sigma/R) {:.3f}"),
                          ("force_balance_ratio", "force balance F/(2 pi R sigma) {:.3f}"),
@@ -257,6 +258,8 @@ def _error_axes(ax, case: str, result: dict) -> None:
         _widen(ax)
     else:
         ax.text(0.5, 0.5, "every run failed", ha="center", va="center", transform=ax.transAxes)
+        ax.set_xticks([])
+        ax.set_yticks([])
     ax.set_title(CASE_TITLES.get(case, case), fontsize=10)
     ax.set_xlabel("wall time (s)")
     names_err = {r["error_name"] for r in result["cases"] if r["case"] == case and r.get("error_name")}
