@@ -73,6 +73,7 @@ class Renderer:
         self.env = ti.Vector.ndarray(3, ti.f32, shape=env.shape[:3])
         self.env.from_numpy(env)
         self.bg = ti.Vector.ndarray(3, ti.f32, shape=(self.height, self.width))
+        self.bg8 = ti.ndarray(ti.u8, shape=(self.height, self.width, 3))  # the same as the picture's bytes
         g = rc.max_grid
         cells = g * g * g
         nb = -(-g // volume.BLOCK)
@@ -118,7 +119,7 @@ class Renderer:
         fp[tracer.FP_UP:tracer.FP_UP + 3] = c.up
         fp[tracer.FP_TAN] = c.tan_half
         fp[studio.FP_PIX] = 2.0 * c.tan_half / self.height  # one pixel's angle: the checker's filter
-        tracer.bake_background(self.bg, self.env, self.shadow, fp, self.width, self.height)
+        tracer.bake_background(self.bg, self.bg8, self.env, self.shadow, fp, self.width, self.height)
         self._cam_args = tuple(v.astype(np.float32) for v in (c.eye, c.fwd, c.right, c.up))
 
     def _screen_rect(self, corners: np.ndarray) -> tuple[int, int, int, int] | None:
@@ -301,7 +302,7 @@ class Renderer:
         ip[tracer.IP_BISECT] = rc.bisection
         ip[tracer.IP_KIND] = kind
         ip[tracer.IP_RECT:tracer.IP_RECT + 4] = rect
-        tracer.trace(out, self.bg, self.env, self.shadow, self.dens, self.grad, self.occ, self.tmin,
+        tracer.trace(out, self.bg, self.bg8, self.env, self.shadow, self.dens, self.grad, self.occ, self.tmin,
                      self.tmax, fp, ip, rc.refraction == "two_surface", rc.absorbs, rc.container)
         ti.sync()
 

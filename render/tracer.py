@@ -26,6 +26,7 @@ from render.exits import (
 from render.optics import ENTER_RATIO, LEAVE_RATIO, fresnel_exact, reflect, refract, schlick
 from render.studio import FP_TABLE_END, FP_TABLE_ON, FP_TABLE_Y, env_lookup, shadow_at, world
 from render.volume import B1, BLOCK, CELL, EMPTY, F1, FULL, MIXED, V1, sample
+from sim import backend
 
 INF = 1e30
 GLASS_RATIO = 1.0 / 1.5  # air into glass
@@ -401,12 +402,21 @@ def tile_ranges(cells: B1, tmin: B1, tmax: B1, ncells: ti.math.ivec3,
 
 
 @ti.kernel
-def bake_background(bg: V2, env: V3, shadow: S2, fp: F1, w: ti.i32, h: ti.i32):
+def bake_background(bg: V2, bg8: U3, env: V3, shadow: S2, fp: F1, w: ti.i32, h: ti.i32):
     """What each pixel sees with no water and no container: the environment, and the table top
-    in the studio without any shadow (the trace kernel darkens the shadowed pixels)."""
+    in the studio without any shadow (the trace kernel darkens the shadowed pixels); bg8 holds
+    it as the picture's bytes."""
     eye, fwd, right, up = _vec3(fp, FP_EYE), _vec3(fp, FP_FWD), _vec3(fp, FP_RIGHT), _vec3(fp, FP_UP)
     for y, x in ti.ndrange(h, w):
-        bg[y, x] = world(env, shadow, fp, 0, eye, camera_ray(x, y, w, h, fwd, right, up, fp[FP_TAN]), 0.0)
+        col = world(env, shadow, fp, 0, eye, camera_ray(x, y, w, h, fwd, right, up, fp[FP_TAN]), 0.0)
+        bg[y, x] = col
+        for c in ti.static(range(3)):
+            bg8[y, x, c] = _byte(col[c])
+
+
+@ti.func
+def _byte(v):
+    return ti.cast(ti.min(ti.max(v, 0.0), 1.0) * 255.0 + 0.5, ti.u8)
 
 
 # Layout of the parameter arrays `trace` reads (one array each instead of ~30 arguments: the
@@ -431,49 +441,69 @@ def _ivec3(ip: ti.template(), i: ti.template()):
     return ti.Vector([ip[i], ip[i + 1], ip[i + 2]])
 
 
+def _per_row() -> bool:
+    """On the CPU the trace kernel runs rows in parallel and pixels in a row serially (no division
+    per pixel); on a GPU every pixel is a thread."""
+    return backend.backend() == "cpu"
+
+
 @ti.kernel
-def trace(out: U3, bg: V2, env: V3, shadow: S2, dens: F1, grad: V1, occ: B1, tmin: B1, tmax: B1, fp: F1,
-          ip: I1, two_surface: ti.template(), absorbs: ti.template(), container: ti.template()):
-    w, h, has_fluid, nbisect, kind = ip[IP_W], ip[IP_H], ip[IP_FLUID], ip[IP_BISECT], ip[IP_KIND]
-    n_shadow = ip[IP_SHADOW_N]
-    table_y = fp[FP_TABLE_Y]
-    dims = _ivec3(ip, IP_DIMS)
-    blocks = _ivec3(ip, IP_BLOCKS)
-    rect = ti.Vector([ip[IP_RECT], ip[IP_RECT + 1], ip[IP_RECT + 2], ip[IP_RECT + 3]])
+def trace(out: U3, bg: V2, bg8: U3, env: V3, shadow: S2, dens: F1, grad: V1, occ: B1, tmin: B1, tmax: B1,
+          fp: F1, ip: I1, two_surface: ti.template(), absorbs: ti.template(), container: ti.template()):
+    """Every pixel of `out` is written here: on a GPU the kernel sees a device copy of `out`,
+    not what the host put there."""
+    if ti.static(_per_row()):
+        for y in range(ip[IP_H]):
+            for x in range(ip[IP_W]):
+                _pixel(out, bg, bg8, env, shadow, dens, grad, occ, tmin, tmax, fp, ip, x, y, two_surface,
+                       absorbs, container)
+    else:
+        for y, x in ti.ndrange(ip[IP_H], ip[IP_W]):
+            _pixel(out, bg, bg8, env, shadow, dens, grad, occ, tmin, tmax, fp, ip, x, y, two_surface,
+                   absorbs, container)
+
+
+@ti.func
+def _pixel(out: ti.template(), bg: ti.template(), bg8: ti.template(), env: ti.template(),
+           shadow: ti.template(), dens: ti.template(), grad: ti.template(), occ: ti.template(),
+           tmin: ti.template(), tmax: ti.template(), fp: ti.template(), ip: ti.template(), x, y,
+           two_surface: ti.template(), absorbs: ti.template(), container: ti.template()):
+    """Only pixels inside rect (x0, y0, x1, y1) can show fluid or container, only those inside
+    srect the shadow; the others take the baked background's bytes."""
+    rect = ti.Vector([ip[IP_RECT + k] for k in ti.static(range(4))])
     srect = ti.Vector([ip[IP_SHADOW_RECT + k] for k in ti.static(range(4))])
-    eye, fwd, right, up = _vec3(fp, FP_EYE), _vec3(fp, FP_FWD), _vec3(fp, FP_RIGHT), _vec3(fp, FP_UP)
-    tan_half, voxel, iso, step = fp[FP_TAN], fp[FP_VOXEL], fp[FP_ISO], fp[FP_STEP]
-    origin, absorption = _vec3(fp, FP_ORIGIN), _vec3(fp, FP_ABSORB)
-    cpos, csize = _vec3(fp, FP_CPOS), _vec3(fp, FP_CSIZE)
-    cyaw, crad, cheight = fp[FP_CYAW], fp[FP_CRAD], fp[FP_CHEIGHT]
-    # Only pixels inside rect (x0, y0, x1, y1) can show fluid or container, only those inside
-    # srect the shadow; the others take the baked background. Every pixel of `out` is written
-    # here: on a GPU the kernel sees a device copy of `out`, not what the host put there.
-    for y, x in ti.ndrange(h, w):
+    n_shadow = ip[IP_SHADOW_N]
+    traced = rect[0] <= x < rect[2] and rect[1] <= y < rect[3]
+    shaded = n_shadow > 0 and srect[0] <= x < srect[2] and srect[1] <= y < srect[3]
+    if traced or shaded:
+        w, h, kind = ip[IP_W], ip[IP_H], ip[IP_KIND]
+        eye, table_y = _vec3(fp, FP_EYE), fp[FP_TABLE_Y]
         col = bg[y, x]
-        traced = rect[0] <= x < rect[2] and rect[1] <= y < rect[3]
-        shaded = n_shadow > 0 and srect[0] <= x < srect[2] and srect[1] <= y < srect[3]
-        if traced or shaded:
-            d = safe_dir(camera_ray(x, y, w, h, fwd, right, up, tan_half))
-            t_table = INF  # metres: the table top hides whatever lies below it
-            if fp[FP_TABLE_ON] > 0.5 and d.y < 0.0 and eye.y > table_y:
-                t_table = (table_y - eye.y) / d.y
-                if shaded:  # the baked table, shadowed
-                    col = col * shadow_at(shadow, fp, n_shadow, eye + t_table * d)
-            if traced:
-                t_water = INF  # metres
-                if has_fluid:
-                    tile = (y // TILE) * ((w + TILE - 1) // TILE) + x // TILE
-                    t_water, col = _water(env, shadow, fp, n_shadow, dens, grad, occ, tmin[tile], tmax[tile],
-                                          eye, d, t_table, col, dims, blocks, iso, step, nbisect, origin,
-                                          voxel, absorption, kind, two_surface, absorbs)
-                if ti.static(container):
-                    if kind != KIND_NONE:
-                        t_limit = ti.min(t_water, t_table * 1.0001)  # a base on the table still shows
-                        col = composite_container(env, eye, d, col, t_limit, kind, cpos, cyaw, crad,
-                                                  cheight, csize)
+        d = safe_dir(camera_ray(x, y, w, h, _vec3(fp, FP_FWD), _vec3(fp, FP_RIGHT), _vec3(fp, FP_UP),
+                                fp[FP_TAN]))
+        t_table = INF  # metres: the table top hides whatever lies below it
+        if fp[FP_TABLE_ON] > 0.5 and d.y < 0.0 and eye.y > table_y:
+            t_table = (table_y - eye.y) / d.y
+            if shaded:  # the baked table, shadowed
+                col = col * shadow_at(shadow, fp, n_shadow, eye + t_table * d)
+        if traced:
+            t_water = INF  # metres
+            if ip[IP_FLUID]:
+                tile = (y // TILE) * ((w + TILE - 1) // TILE) + x // TILE
+                t_water, col = _water(env, shadow, fp, n_shadow, dens, grad, occ, tmin[tile], tmax[tile],
+                                      eye, d, t_table, col, _ivec3(ip, IP_DIMS), _ivec3(ip, IP_BLOCKS),
+                                      fp[FP_ISO], fp[FP_STEP], ip[IP_BISECT], _vec3(fp, FP_ORIGIN),
+                                      fp[FP_VOXEL], _vec3(fp, FP_ABSORB), kind, two_surface, absorbs)
+            if ti.static(container):
+                if kind != KIND_NONE:
+                    t_limit = ti.min(t_water, t_table * 1.0001)  # a base on the table still shows
+                    col = composite_container(env, eye, d, col, t_limit, kind, _vec3(fp, FP_CPOS),
+                                              fp[FP_CYAW], fp[FP_CRAD], fp[FP_CHEIGHT], _vec3(fp, FP_CSIZE))
         for c in ti.static(range(3)):
-            out[y, x, c] = ti.cast(ti.min(ti.max(col[c], 0.0), 1.0) * 255.0 + 0.5, ti.u8)
+            out[y, x, c] = _byte(col[c])
+    else:
+        for c in ti.static(range(3)):
+            out[y, x, c] = bg8[y, x, c]
 
 
 @ti.func
