@@ -27,20 +27,29 @@ def test_first_layer_carries_the_column_at_its_hydrostatic_pressure():
     assert 0.85 < ratio < 1.15
 
 
-def _linear_drift(model: str) -> float:
-    f = sim.build(free_drop(surface_tension=0.5, viscosity=1.0, surface_tension_model=model, spin=3.0))
-    p0 = f.mass * f.state().velocities.astype(np.float64).sum(axis=0)
+def _momenta(st) -> tuple[np.ndarray, np.ndarray]:
+    x = st.positions.astype(np.float64)
+    v = st.velocities.astype(np.float64)
+    return v.mean(axis=0), np.cross(x - x.mean(axis=0), v).mean(axis=0)
+
+
+def _drifts(model: str) -> tuple[float, float]:
+    # no viscosity: Mueller's viscous pair is not central, it turns angular momentum
+    f = sim.build(free_drop(surface_tension=0.5, surface_tension_model=model, spin=3.0,
+                            clamp_negative_pressure=True))
+    p0, l0 = _momenta(f.state())
     for _ in range(10):
         f.advance(1 / 100)
-    st = f.state()
-    p1 = f.mass * st.velocities.astype(np.float64).sum(axis=0)
-    return float(np.linalg.norm(p1 - p0) / (f.mass * f.n * np.linalg.norm(st.velocities, axis=1).mean()))
+    p1, l1 = _momenta(f.state())
+    return (float(np.linalg.norm(p1 - p0) / np.linalg.norm(p0)),
+            float(np.linalg.norm(l1 - l0) / np.linalg.norm(l0)))
 
 
-def test_surface_tension_keeps_linear_momentum():
-    # the default model removes its force's total; the paper's drifts (measured 2e-3 here)
-    assert _linear_drift("mean_curvature") < 1e-3
-    assert _linear_drift("paper") > 1e-4
+def test_surface_tension_keeps_momentum():
+    # the default model removes its force's total and torque; the paper's force drifts
+    lin, ang = _drifts("mean_curvature")
+    assert lin < 1e-4 and ang < 1e-3
+    assert max(_drifts("paper")) > 1e-3
 
 
 def test_a_settled_drop_flags_only_its_surface_shell():

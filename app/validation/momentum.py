@@ -24,6 +24,7 @@ T_END = 0.1
 
 
 SHRINK = 0.98
+WORLD = 0.15  # m, half the world's side
 
 
 def scene(level: int, variant: str, sigma: float = 0.0) -> dict:
@@ -34,7 +35,9 @@ def scene(level: int, variant: str, sigma: float = 0.0) -> dict:
         "fluid": {"spacing": s, "sphere": [{"center": [0.0, 0.0, 0.0], "radius": R}],
                   "velocity": list(VELOCITY), "angular_velocity": list(SPIN)},
         "container": {"type": "none"},
-        "world": {"min": [-3.5 * R] * 3, "max": [3.5 * R + VELOCITY[0] * T_END, 3.5 * R, 3.5 * R]},
+        # far walls: particles the start throws off (at up to ~1 m/s with surface tension) must not
+        # reach the world's clamp within T_END, which would exchange momentum with it
+        "world": {"min": [-WORLD] * 3, "max": [WORLD] * 3},
     }
 
 
