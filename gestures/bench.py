@@ -42,12 +42,13 @@ def bench_tracker(path: str, num_hands: int = 2, warmup: int = 5) -> dict:
 
 
 def bench_zoom(media, num_hands: int = 1, seed: int = 3, clips: int = 3) -> list[dict]:
-    """Tracker cost on generated far clips at 1280x720: the main landmarker alone (picture scaled
-    to 640 wide) against it with the small-hand finder (gestures/zoom.py); wall and CPU ms."""
+    """Tracker cost on the generated far clips with the smallest hands (1280x720): the main
+    landmarker alone (picture scaled to 640 wide) against it with the small-hand finder
+    (gestures/zoom.py); wall and CPU ms per frame, frames with a hand, frames per mode."""
     from gestures import tuning, tuning_eval
 
     rows = []
-    for clip in tuning.clips("far", seed, clips):
+    for clip in sorted(tuning.clips("far", seed, 9), key=lambda c: c.palm)[:clips]:  # the smallest hands
         frames = tuning.render_clip(clip, "far", media, tuning_eval._patch(media, clip.still))
         for kind in ("plain", "zoom"):
             tr = tuning_eval.make_tracker(kind, num_hands)

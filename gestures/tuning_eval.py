@@ -283,7 +283,7 @@ def format_table(rep: dict, details: bool = False) -> str:
         lines.append(f"| {s} | {r['clips']} | {f(w['precision'])} / {f(w['recall'])} | "
                      f"{f(p['precision'])} / {f(p['recall'])} | {r['false_events']} | {sig} | "
                      f"{f(w['latency_median_s'])} / {f(p['latency_median_s'])} | "
-                     f"{ms['mean']} / {ms['p95']} / {ms['max']} ({ms['cpu_mean']}) |")
+                     f"{ms['mean']} / {ms['p95']} / {ms['max']} ({ms['cpu_mean'] or 'n/a'}) |")
     if details:
         for s, r in rep.items():
             for c in r["per_clip"]:
