@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from confcheck import Table
 from sim.errors import ConfigError
 
 PRESSURE_FORMS = ("accurate", "general")
@@ -120,44 +121,24 @@ def _section(scene: dict, name: str) -> dict:
 
 
 def _unknown(sec: dict, prefix: str, known: set[str]) -> None:
-    for k in sec:
-        if k not in known:
-            raise ConfigError(f"{prefix}.{k}: unknown key (known: {', '.join(sorted(known))})")
+    Table(sec, prefix, ConfigError).known(known)
 
 
 def _num(sec: dict, prefix: str, key: str, default: float, lo: float | None = None,
          hi: float | None = None, lo_open: bool = False) -> float:
-    v = sec.get(key, default)
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise ConfigError(f"{prefix}.{key}: expected a number, got {v!r}")
-    if lo is not None and (v <= lo if lo_open else v < lo):
-        raise ConfigError(f"{prefix}.{key}: expected a number {'>' if lo_open else '>='} {lo}, got {v!r}")
-    if hi is not None and v > hi:
-        raise ConfigError(f"{prefix}.{key}: expected a number <= {hi}, got {v!r}")
-    return float(v)
+    return Table(sec, prefix, ConfigError).number(key, default, lo, hi, lo_open=lo_open)
 
 
 def _vec3(sec: dict, prefix: str, key: str, default) -> tuple[float, float, float]:
-    v = sec.get(key, default)
-    if (not isinstance(v, (list, tuple)) or len(v) != 3
-            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-                       for x in v)):
-        raise ConfigError(f"{prefix}.{key}: expected a list of 3 numbers, got {v!r}")
-    return (float(v[0]), float(v[1]), float(v[2]))
+    return Table(sec, prefix, ConfigError).vector(key, default, 3)
 
 
 def _choice(sec: dict, prefix: str, key: str, default: str, options: tuple[str, ...]) -> str:
-    v = sec.get(key, default)
-    if v not in options:
-        raise ConfigError(f"{prefix}.{key}: expected one of {', '.join(options)}, got {v!r}")
-    return v
+    return Table(sec, prefix, ConfigError).choice(key, default, options)
 
 
 def _bool(sec: dict, prefix: str, key: str, default: bool) -> bool:
-    v = sec.get(key, default)
-    if not isinstance(v, bool):
-        raise ConfigError(f"{prefix}.{key}: expected true or false, got {v!r}")
-    return v
+    return Table(sec, prefix, ConfigError).flag(key, default)
 
 
 def _read_physics(cfg: PhysicsConfig, s: dict) -> None:
