@@ -21,12 +21,21 @@ def check_positions(positions) -> np.ndarray:
     if p.ndim != 2 or p.shape[1] != 3:
         raise ValueError(f"positions: expected an (N, 3) array, got shape {p.shape}")
     p = np.ascontiguousarray(p, dtype=np.float32)
+    if np.isfinite(p).all():  # the common case, without the slower per-row test
+        return p
     bad = ~np.isfinite(p).all(axis=1)
     if bad.any():
         first = int(np.flatnonzero(bad)[0])
         raise ValueError(f"positions: {int(bad.sum())} particle(s) have NaN or infinite coordinates "
                          f"(first: particle {first})")
     return p
+
+
+def bounds(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-axis (min, max) of (N, 3) points, N > 0: column by column, several times faster than
+    reducing the (N, 3) array over its first axis."""
+    return (np.array([p[:, k].min() for k in range(3)], np.float32),
+            np.array([p[:, k].max() for k in range(3)], np.float32))
 
 
 def container_args(container: dict | None) -> tuple:
@@ -158,7 +167,7 @@ class Renderer:
     def build_volume(self, positions: np.ndarray) -> volume.GridPlan:
         """Density grid, gradient and block classes for these (checked) positions."""
         rc = self.rc
-        plan = volume.plan_grid(positions.min(axis=0), positions.max(axis=0), self.spacing, rc.voxel,
+        plan = volume.plan_grid(*bounds(positions), self.spacing, rc.voxel,
                                 rc.smoothing, rc.max_grid)
         key = (plan.radius, plan.weights.tobytes())
         if key != self._weights_key:
@@ -205,7 +214,8 @@ class Renderer:
             raise ValueError(f"out: expected a contiguous ({self.height}, {self.width}, 3) uint8 array")
         t0 = time.perf_counter()
         if self._follow is not None and p.shape[0] > 0:
-            moved = self._follow.update(0.5 * (p.min(axis=0) + p.max(axis=0)))
+            lo, hi = bounds(p)
+            moved = self._follow.update(0.5 * (lo + hi))
             if moved is not None:
                 self.set_camera(moved)
         rects = []

@@ -57,23 +57,27 @@ def build(positions: np.ndarray, spacing: float, table_y: float, strength: float
     stands on the table; None when nothing is near enough to the table to cast a shadow."""
     if strength <= 0.0:
         return None
+    # Per column (x, z): reductions over an (N, 3) array's first axis are ten times slower.
     weight = np.exp(-np.maximum(positions[:, 1] - table_y, 0.0) / FADE) if len(positions) else np.zeros(0)
     near = weight > 0.02
+    xs, zs = positions[near, 0].astype(np.float64), positions[near, 2].astype(np.float64)
+    weight = weight[near]
     outline = _footprint(container)
-    pts = [positions[near][:, [0, 2]]]
     if outline is not None:
-        pts.append(outline)
-    xz = np.concatenate(pts) if any(len(q) for q in pts) else np.zeros((0, 2))
-    if len(xz) == 0:
+        xs_all, zs_all = np.concatenate([xs, outline[:, 0]]), np.concatenate([zs, outline[:, 1]])
+    else:
+        xs_all, zs_all = xs, zs
+    if len(xs_all) == 0:
         return None
     margin = 4.0 * SOFT + spacing
-    lo = xz.min(axis=0) - margin
-    extent = float(np.max(xz.max(axis=0) + margin - lo))
+    lo = np.array([xs_all.min(), zs_all.min()]) - margin
+    extent = float(max(xs_all.max() - lo[0], zs_all.max() - lo[1]) + margin)
     cell = extent / SIZE
     depth = np.zeros((SIZE, SIZE), np.float32)
-    if near.any():
-        ij = np.clip(((positions[near][:, [2, 0]] - lo[::-1]) / cell).astype(np.int64), 0, SIZE - 1)
-        flat = np.bincount(ij[:, 0] * SIZE + ij[:, 1], weights=weight[near], minlength=SIZE * SIZE)
+    if len(xs):
+        ix = np.clip(((xs - lo[0]) / cell).astype(np.int64), 0, SIZE - 1)
+        iz = np.clip(((zs - lo[1]) / cell).astype(np.int64), 0, SIZE - 1)
+        flat = np.bincount(iz * SIZE + ix, weights=weight, minlength=SIZE * SIZE)
         depth += (flat * (OPACITY * spacing * spacing / (cell * cell))).reshape(SIZE, SIZE).astype(np.float32)
     if outline is not None:
         poly = np.round((outline - lo) / cell * 16.0).astype(np.int32)  # 4 fractional bits
