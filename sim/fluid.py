@@ -124,6 +124,8 @@ class Fluid:
         if not (frame_interval >= 0 and math.isfinite(frame_interval)):
             raise ValueError(f"advance: frame_interval must be a finite time >= 0, got {frame_interval}")
         s = self.solver
+        if hasattr(s.scheme, "begin_frame"):
+            s.scheme.begin_frame()
         if control is not None:
             s.control(control)
         pos0, yaw0 = self._pos, self._yaw

@@ -27,16 +27,20 @@ class Motion:
             P.v[i] += dt * P.acc[i]
 
     @ti.func
+    def margin(self, i) -> ti.f32:
+        """A margin of its own for each particle (from its id): particles pushed back into the
+        same corner must not land on one point, where SPH cannot part them again."""
+        spread = ti.math.fract(ti.cast(self.P.ids[i], ti.f32) * 0.6180339887)
+        return self.W.margin * (1.0 + 0.2 * spread)
+
+    @ti.func
     def drift(self, n, dt):
         P = self.P
         ti.loop_config(serialize=P.serial_heavy)
         for i in range(n):
             v = P.v[i]
             x = P.x[i] + dt * v
-            # A margin of its own for each particle (from its id): particles pushed back into
-            # the same corner must not land on one point, where SPH cannot part them again.
-            spread = ti.math.fract(ti.cast(P.ids[i], ti.f32) * 0.6180339887)
-            margin = self.W.margin * (1.0 + 0.2 * spread)
+            margin = self.margin(i)
             if ti.static(self.W.active):
                 x, v = self.W.collide(x, v, margin)
             for axis in ti.static(range(3)):

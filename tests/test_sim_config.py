@@ -31,3 +31,31 @@ def test_errors_name_the_key(scene, key):
     with pytest.raises(ConfigError) as e:
         PhysicsConfig.from_scene(scene)
     assert str(e.value).startswith(key)
+
+
+def test_dfsph_keys():
+    cfg = PhysicsConfig.from_scene({"physics": {"solver": "dfsph", "density_tolerance": 0.001,
+                                                "divergence_tolerance": 0.002, "max_iterations": 50,
+                                                "velocity_cfl": 0.5, "dt_min": 1e-4, "dt_max": 0.004}})
+    assert cfg.solver == "dfsph" and cfg.density_tolerance == 0.001 and cfg.max_iterations == 50
+    assert cfg.velocity_cfl == 0.5 and cfg.dt_max == 0.004
+    default = PhysicsConfig.from_scene({})
+    assert default.solver == "wcsph" and 0.0005 <= default.density_tolerance <= 0.001
+
+
+@pytest.mark.parametrize("physics, key", [
+    ({"solver": "iisph"}, "physics.solver"),
+    ({"density_tolerance": 0}, "physics.density_tolerance"),
+    ({"divergence_tolerance": 0.5}, "physics.divergence_tolerance"),
+    ({"max_iterations": 0}, "physics.max_iterations"),
+    ({"max_iterations": 2.5}, "physics.max_iterations"),
+    ({"max_iterations": True}, "physics.max_iterations"),
+    ({"velocity_cfl": 1.5}, "physics.velocity_cfl"),
+    ({"dt_min": -1}, "physics.dt_min"),
+    ({"dt_max": 1.0}, "physics.dt_max"),
+    ({"dt_min": 0.01, "dt_max": 0.005}, "physics.dt_min"),
+])
+def test_dfsph_errors_name_the_key(physics, key):
+    with pytest.raises(ConfigError) as e:
+        PhysicsConfig.from_scene({"physics": physics})
+    assert str(e.value).startswith(key)

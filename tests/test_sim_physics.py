@@ -9,6 +9,8 @@ from sim_scenes import column, free_drop, glass, with_
 import sim
 
 G = 9.81
+# each test that applies to both time-step schemes runs on both
+SOLVERS = pytest.mark.parametrize("solver", ["wcsph", "dfsph"])
 
 
 def _momenta(st, mass):
@@ -18,8 +20,8 @@ def _momenta(st, mass):
     return p, L, c
 
 
-def _drift(form: str) -> tuple[float, float]:
-    f = sim.build(free_drop(form, spin=3.0))
+def _drift(form: str, solver: str = "wcsph") -> tuple[float, float]:
+    f = sim.build(free_drop(form, spin=3.0, solver=solver))
     p0, L0, _ = _momenta(f.state(), f.mass)
     for _ in range(10):
         f.advance(1 / 100)
@@ -32,11 +34,13 @@ def _drift(form: str) -> tuple[float, float]:
     return np.linalg.norm(p1 - p0) / scale_p, np.linalg.norm(L1 - L0) / scale_L
 
 
-def test_both_pressure_forms_conserve_momentum_in_free_flight():
+@SOLVERS
+def test_both_pressure_forms_conserve_momentum_in_free_flight(solver):
     # With equal masses both pair forms are antisymmetric and central, so linear and angular
     # momentum keep to float32 round-off (measured: ~1e-8 and ~1e-6 over 100 substeps).
-    for form in ("accurate", "general"):
-        lin, ang = _drift(form)
+    # DFSPH's pressure always takes the accurate (symmetric) form.
+    for form in ("accurate", "general") if solver == "wcsph" else ("accurate",):
+        lin, ang = _drift(form, solver)
         assert lin < 1e-5 and ang < 1e-4, form
 
 
@@ -82,11 +86,13 @@ def test_settled_column_density_and_bottom_pressure():
     assert np.median(speeds) < 0.02 and speeds.max() < 0.5  # settled, not boiling
 
 
-def test_zero_and_one_particle_are_sane():
-    empty = sim.build(with_(column(), fluid={"box": []}))
+@SOLVERS
+def test_zero_and_one_particle_are_sane(solver):
+    empty = sim.build(with_(column(solver=solver), fluid={"box": []}))
     empty.advance(1 / 30)
     assert empty.n == 0 and empty.state().positions.shape == (0, 3)
-    one = sim.build(with_(column(), fluid={"box": [{"min": [0, 0.2, 0], "max": [0.02, 0.22, 0.02]}]}))
+    one = sim.build(with_(column(solver=solver),
+                          fluid={"box": [{"min": [0, 0.2, 0], "max": [0.02, 0.22, 0.02]}]}))
     assert one.n == 1
     for _ in range(30):
         one.advance(1 / 30)
@@ -94,8 +100,9 @@ def test_zero_and_one_particle_are_sane():
     assert np.isfinite(st.positions).all() and 0.0 <= st.positions[0, 1] < 0.02
 
 
-def test_particles_at_one_point_are_refused():
-    f = sim.build(column(height=0.04))
+@SOLVERS
+def test_particles_at_one_point_are_refused(solver):
+    f = sim.build(column(height=0.04, solver=solver))
     with pytest.raises(ValueError, match="share one position"):
         f.set_particles(np.zeros((f.n, 3), np.float32))
 
@@ -107,8 +114,9 @@ def _inside_glass(st, slack: float) -> bool:
     return bool((r <= st.container["radius"] + slack).all() and (d[:, 1] >= -slack).all())
 
 
-def test_glass_teleported_by_its_width_keeps_every_particle():
-    f = sim.build(glass())
+@SOLVERS
+def test_glass_teleported_by_its_width_keeps_every_particle(solver):
+    f = sim.build(glass(solver=solver))
     f.advance(1 / 30)
     width = 2 * 0.04
     for k in range(1, 7):
@@ -118,8 +126,9 @@ def test_glass_teleported_by_its_width_keeps_every_particle():
         assert np.isfinite(st.velocities).all()
 
 
-def test_glass_shaken_at_10g_keeps_every_particle():
-    f = sim.build(glass())
+@SOLVERS
+def test_glass_shaken_at_10g_keeps_every_particle(solver):
+    f = sim.build(glass(solver=solver))
     freq = 5.0
     amp = 10 * G / (2 * math.pi * freq) ** 2  # 10 g peak acceleration
     for k in range(30):
@@ -128,10 +137,11 @@ def test_glass_shaken_at_10g_keeps_every_particle():
         assert _inside_glass(f.state(), 1e-4), f"leak at frame {k}"
 
 
-def test_same_inputs_give_bit_identical_results():
+@SOLVERS
+def test_same_inputs_give_bit_identical_results(solver):
     runs = []
     for _ in range(2):
-        f = sim.build(glass())
+        f = sim.build(glass(solver=solver))
         for k in range(8):
             f.advance(1 / 30, sim.Control(container_position=(0.01 * k, 0.0, 0.0)))
         runs.append(f.state())
@@ -139,10 +149,11 @@ def test_same_inputs_give_bit_identical_results():
     assert np.array_equal(runs[0].velocities, runs[1].velocities)
 
 
+@SOLVERS
 @pytest.mark.parametrize("model", ["mean_curvature", "paper"])
-def test_surface_tension_pulls_a_cube_towards_a_sphere(model):
+def test_surface_tension_pulls_a_cube_towards_a_sphere(model, solver):
     scene = free_drop(surface_tension=1.0, viscosity=3.0, clamp_negative_pressure=True,
-                      surface_tension_model=model)
+                      surface_tension_model=model, solver=solver)
     scene["fluid"].update(velocity=[0, 0, 0], angular_velocity=[0, 0, 0], jitter=0.0)
 
     def corner_ratio(x):
@@ -160,9 +171,10 @@ def test_surface_tension_pulls_a_cube_towards_a_sphere(model):
     assert np.linalg.norm(d, axis=1).max() < 0.08  # contracted, not blown apart
 
 
-def test_fixed_dt_above_the_limit_is_refused():
+@SOLVERS
+def test_fixed_dt_above_the_limit_is_refused(solver):
     with pytest.raises(sim.ConfigError, match="physics.dt"):
-        sim.build(column(height=0.04, dt=0.01))
+        sim.build(column(height=0.04, dt=0.01, solver=solver))
 
 
 def test_fixed_dt_that_becomes_unstable_is_a_sim_error():
@@ -172,11 +184,12 @@ def test_fixed_dt_that_becomes_unstable_is_a_sim_error():
         f.advance(1 / 30)
 
 
-def test_gpu_scatter_with_cell_sort_matches_the_serial_scatter():
+@SOLVERS
+def test_gpu_scatter_with_cell_sort_matches_the_serial_scatter(solver):
     # The deterministic path used on GPUs (atomic scatter + per-cell sort) gives the serial order.
     runs = []
     for parallel in (False, True):
-        f = sim.build(glass())
+        f = sim.build(glass(solver=solver))
         f.solver.grid.parallel_device = parallel
         for k in range(4):
             f.advance(1 / 30, sim.Control(container_position=(0.01 * k, 0.0, 0.0)))
@@ -184,8 +197,9 @@ def test_gpu_scatter_with_cell_sort_matches_the_serial_scatter():
     assert np.array_equal(runs[0], runs[1])
 
 
-def test_particles_pushed_into_a_corner_keep_distinct_positions():
-    f = sim.build(column(height=0.1))
+@SOLVERS
+def test_particles_pushed_into_a_corner_keep_distinct_positions(solver):
+    f = sim.build(column(height=0.1, solver=solver))
     corner = np.full((f.n, 3), -3.0, np.float32)  # everyone towards the box's lower corner
     f.set_particles(f.state().positions, corner)
     f.advance(1 / 120)

@@ -6,6 +6,8 @@ A scheme is built as `Scheme(cfg, particles, walls, effects, motion)` and gives
     refresh   Passes that bring density and pressure up to date after particles are loaded
     dt_limit(v_max, wall_speed) -> (seconds, name)   its own limit (e.g. the acoustic CFL)
     stats()   what it reports (e.g. solver iterations)
+and may give
+    begin_frame()  called at the start of each Fluid.advance (per-frame counts in stats())
 """
 
 from __future__ import annotations
@@ -23,7 +25,8 @@ class Passes:
 
 
 def build(cfg, particles, walls, effects: list, motion):
+    from sim.schemes.dfsph import DFSPH
     from sim.schemes.wcsph import WCSPH
 
-    schemes = {"wcsph": WCSPH}
+    schemes = {"wcsph": WCSPH, "dfsph": DFSPH}
     return schemes[cfg.solver](cfg, particles, walls, effects, motion)

@@ -1,0 +1,225 @@
+"""The two implicit solves of DFSPH (Bender & Koschier 2015, 2017) on the shared particles.
+
+Both solves look for per-particle stiffness values k_i >= 0 (k_i = p_i / rho_i^2, a pressure
+over density squared, so the same number serves any dt) whose velocity change, in the symmetric
+pair form of the accurate WCSPH pressure,
+    dv_i = -dt [ sum_j m (k_i + k_j) grad W_ij + k_i rho0 G_i ],
+cancels a residual s_i (kg/m^3):
+    density solve     s_i = rho_i + dt (D rho / Dt)_i - rho0    (the predicted density error)
+    divergence solve  s_i = dt (D rho / Dt)_i                    (the density change of the step)
+with the density change summed over fluid neighbours and the walls,
+    (D rho / Dt)_i = sum_j m (v_i - v_j) . grad W_ij + rho0 (v_i - v_wall(x_i)) . G_i,
+G_i the walls' part of sum_j V_j grad W_ij (sim/walls.py): a wall moving into the water raises
+the density change as a particle moving into it does, so a dragged glass pushes the water
+without compressing it. The walls take no reaction (they follow the hand).
+
+One Jacobi step updates every k_i by alpha_i s_i / dt^2, where
+    alpha_i = 1 / ( |sum_j m grad W_ij + rho0 G_i|^2 + sum_j |m grad W_ij|^2 )
+is the inverse of the residual's own dependence on k_i (the DFSPH factor), then projects k_i
+onto k_i >= 0 (a fluid pulls on nothing: free surfaces stay free). The k of the last step warm
+starts the next (the density solve's in full, the divergence solve's at half, as SPlisHSPlasH
+does). The error is the mean (and the peak: a mean alone lets a small scene's floor layer fall
+while the bulk is exact) of the complementarity residual over rho0 (|s_i| where k_i > 0, a
+warm start that pushes too hard counts; max(s_i, 0) where k_i = 0), summed in blocks and returned
+by the kernel, so an iteration is one launch and one small read. Jacobi with the full step
+(relaxation 1) diverges with the spiky gradient here (a high-frequency mode grows); 0.5
+converges on every scene tried.
+"""
+
+import taichi as ti
+
+vec3 = ti.math.vec3
+BLOCK = 256
+
+
+@ti.data_oriented
+class Solve:
+    """One of the two solves: its stiffness values (kept through the reorder) and residuals."""
+
+    def __init__(self, particles, warm: float):
+        cap = particles.capacity
+        self.warm = warm
+        self.k = ti.field(ti.f32, shape=cap)  # accumulated stiffness, warm start of the next step
+        self.dk = ti.field(ti.f32, shape=cap)  # this iteration's change of k
+        self.s = ti.field(ti.f32, shape=cap)  # residual
+        particles.keep(self.k)
+
+
+@ti.data_oriented
+class Projection:
+    def __init__(self, particles, walls, motion, relaxation: float = 0.5):
+        P = particles
+        self.P = P
+        self.W = walls
+        self.motion = motion
+        self.omega = relaxation
+        cap = P.capacity
+        self.alpha = ti.field(ti.f32, shape=cap)
+        self.wall_g = ti.Vector.field(3, ti.f32, shape=cap)  # rho0 G_i
+        self.wall_v = ti.Vector.field(3, ti.f32, shape=cap)  # the wall's velocity at x_i
+        self.density = Solve(P, 0.8)
+        self.divergence = Solve(P, 0.8)
+        self.blocks = (cap + BLOCK - 1) // BLOCK
+        self.block_err = ti.Vector.field(2, ti.f32, shape=self.blocks)  # sum, max
+        self.err = ti.Vector.field(2, ti.f32, shape=())  # mean, peak (fractions of rho0)
+        # below this the factor's denominator means an isolated particle: no pressure on it
+        m_grad = P.mass * abs(P.c_spiky) * (0.5 * P.h) ** 2
+        self.denominator_floor = 1e-4 * m_grad * m_grad
+
+    # --- per step, after the density pass ---------------------------------------------------------
+
+    @ti.func
+    def factor(self, n, dt):
+        P = self.P
+        ti.loop_config(serialize=P.serial_heavy)
+        for i in range(n):
+            xi = P.x[i]
+            gsum = vec3(0.0)
+            g2 = 0.0
+            for k in range(P.grid.nnbr[i]):
+                g = P.mass * P.grad_w(xi - P.x[P.grid.nbr[i, k]])
+                gsum += g
+                g2 += g.dot(g)
+            if ti.static(self.W.active):
+                wg = P.rho0 * self.W.gradient(xi)
+                self.wall_g[i] = wg
+                self.wall_v[i] = self.W.velocity_at(xi)
+                gsum += wg
+            den = gsum.dot(gsum) + g2
+            a = 0.0
+            if den > self.denominator_floor:
+                a = 1.0 / den
+            self.alpha[i] = a
+
+    @ti.func
+    def reset(self, n, dt):
+        """Fresh particles: no warm start."""
+        for i in range(n):
+            self.density.k[i] = 0.0
+            self.divergence.k[i] = 0.0
+            self.P.p[i] = 0.0
+
+    @ti.func
+    def publish(self, n, dt):
+        """The state's pressure: both solves' stiffness, p = k rho^2."""
+        P = self.P
+        ti.loop_config(serialize=P.serial_light)
+        for i in range(n):
+            P.p[i] = (self.density.k[i] + self.divergence.k[i]) * P.rho[i] * P.rho[i]
+
+    # --- the iteration's loops ---------------------------------------------------------------------
+
+    @ti.func
+    def _warm(self, sv: ti.template(), n):
+        ti.loop_config(serialize=self.P.serial_light)
+        for i in range(n):
+            k = sv.warm * ti.max(sv.k[i], 0.0)
+            sv.k[i] = k
+            sv.dk[i] = k
+
+    @ti.func
+    def _step_k(self, sv: ti.template(), n, dt):
+        inv_dt2 = 1.0 / (dt * dt)
+        ti.loop_config(serialize=self.P.serial_light)
+        for i in range(n):
+            k_old = sv.k[i]
+            k = ti.max(k_old + self.omega * self.alpha[i] * sv.s[i] * inv_dt2, 0.0)
+            sv.k[i] = k
+            sv.dk[i] = k - k_old
+
+    @ti.func
+    def _kick(self, sv: ti.template(), n, dt, density: ti.template()):
+        P = self.P
+        ti.loop_config(serialize=P.serial_heavy)
+        for i in range(n):
+            ki = sv.dk[i]
+            xi = P.x[i]
+            a = vec3(0.0)
+            for k in range(P.grid.nnbr[i]):
+                j = P.grid.nbr[i, k]
+                kk = ki + sv.dk[j]
+                if kk != 0.0:
+                    a += kk * P.grad_w(xi - P.x[j])
+            a *= P.mass
+            if ti.static(self.W.active):
+                a += ki * self.wall_g[i]
+            v = P.v[i] - dt * a
+            if ti.static(self.W.active and density):
+                # the displacement the drift will make, the walls' collision included: a
+                # particle that the walls stop must not count as moving into its neighbours
+                x0 = P.x[i]
+                xc, _vc = self.W.collide(x0 + dt * v, v, self.motion.margin(i))
+                v = (xc - x0) / dt
+            P.tmp3[i] = v
+        ti.loop_config(serialize=P.serial_light)
+        for i in range(n):
+            P.v[i] = P.tmp3[i]
+
+    @ti.func
+    def _residual(self, sv: ti.template(), n, dt, density: ti.template()):
+        P = self.P
+        ti.loop_config(serialize=P.serial_heavy)
+        for i in range(n):
+            xi = P.x[i]
+            vi = P.v[i]
+            d = 0.0
+            for k in range(P.grid.nnbr[i]):
+                j = P.grid.nbr[i, k]
+                d += (vi - P.v[j]).dot(P.grad_w(xi - P.x[j]))
+            d *= P.mass
+            if ti.static(self.W.active):
+                d += (vi - self.wall_v[i]).dot(self.wall_g[i])
+            s = dt * d
+            if ti.static(density):
+                s += P.rho[i] - P.rho0
+            sv.s[i] = s
+        nb = (n + BLOCK - 1) // BLOCK
+        ti.loop_config(serialize=P.serial_light)
+        for b in range(nb):
+            e = 0.0
+            peak = 0.0
+            for i in range(b * BLOCK, ti.min(n, (b + 1) * BLOCK)):
+                # an isolated particle (no factor) has nothing to push on: not an error; one
+                # that pushes (k > 0) should sit at the target from both sides, one that does
+                # not only from above
+                if self.alpha[i] > 0.0:
+                    r = sv.s[i]
+                    if sv.k[i] <= 0.0:
+                        r = ti.max(r, 0.0)
+                    e += ti.abs(r)
+                    peak = ti.max(peak, ti.abs(r))
+            self.block_err[b] = ti.math.vec2(e, peak)
+
+    @ti.func
+    def _error(self, n):
+        nb = (n + BLOCK - 1) // BLOCK
+        ti.loop_config(serialize=True)
+        for _ in range(1):
+            e = ti.math.vec2(0.0)
+            for b in range(nb):
+                e[0] += self.block_err[b][0]
+                e[1] = ti.max(e[1], self.block_err[b][1])
+            self.err[None] = ti.math.vec2(e[0] / ti.max(n, 1), e[1]) / self.P.rho0
+
+    # --- kernels the host loop launches ------------------------------------------------------------
+
+    @ti.kernel
+    def start(self, sv: ti.template(), n: ti.i32, dt: ti.f32, density: ti.template(), tol: ti.f32,
+              peak_tol: ti.f32) -> ti.f32:
+        """Apply the warm start, then the residual: its error over the tolerances (the mean's
+        and the peak's, whichever is larger; converged at <= 1)."""
+        self._warm(sv, n)
+        self._kick(sv, n, dt, density)
+        self._residual(sv, n, dt, density)
+        self._error(n)
+        return ti.max(self.err[None][0] / tol, self.err[None][1] / peak_tol)
+
+    @ti.kernel
+    def iterate(self, sv: ti.template(), n: ti.i32, dt: ti.f32, density: ti.template(), tol: ti.f32,
+                peak_tol: ti.f32) -> ti.f32:
+        """One Jacobi step: new stiffness values, their velocity change, the new residual."""
+        self._step_k(sv, n, dt)
+        self._kick(sv, n, dt, density)
+        self._residual(sv, n, dt, density)
+        self._error(n)
+        return ti.max(self.err[None][0] / tol, self.err[None][1] / peak_tol)

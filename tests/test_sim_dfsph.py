@@ -1,0 +1,119 @@
+"""DFSPH (physics.solver = "dfsph"): its own checks, small CPU scenes, plain asserts. The tests it
+shares with WCSPH run on both in tests/test_sim_physics.py."""
+
+import math
+
+import numpy as np
+import pytest
+from sim_scenes import column, glass
+
+import sim
+
+G = 9.81
+
+
+def test_settled_column_keeps_its_mean_density_error_within_the_tolerance():
+    tol = 0.001
+    f = sim.build(column(solver="dfsph", density_tolerance=tol))
+    for _ in range(30):
+        f.advance(1 / 30)
+    errs, bottoms = [], []
+    for _ in range(10):
+        f.advance(1 / 30)
+        st = f.stats()
+        assert st["solver_warnings"] == []
+        assert st["density_solve_error"] <= tol  # the solve's own, predicted for the step's end
+        errs.append(st["density_error_mean"])  # summed at the particles' new positions
+        s = f.state()
+        y = s.positions[:, 1]
+        bulk = (y > 1.5 * f.h) & (y < y.max() - 2 * f.h)
+        assert np.abs(s.densities[bulk] / 1000.0 - 1.0).max() < 0.03
+        slope, bottom = np.polyfit(y[bulk], s.pressures[bulk], 1)
+        bottoms.append(bottom)
+    # the solve predicts the step's end to first order in dt; summed at the new positions the
+    # density keeps within a quarter of the tolerance beyond it (measured: 1.09 x)
+    assert np.mean(errs) <= 1.25 * tol
+    height = f.n * f.mass / (1000.0 * 0.16 * 0.16)
+    # the bulk carries the weight; its pressure sits some 15 % above rho0 g (H - y) (the surface
+    # layers, short of neighbours, pack closer than the bulk)
+    assert np.mean(bottoms) == pytest.approx(1000.0 * G * height, rel=0.25)
+    speeds = np.linalg.norm(f.state().velocities, axis=1)
+    assert np.median(speeds) < 0.03 and speeds.max() < 0.5
+
+
+def test_iteration_counts_are_reported_per_frame():
+    f = sim.build(glass(solver="dfsph"))
+    f.advance(1 / 30)
+    st = f.stats()
+    assert st["solver"] == "dfsph" and st["dt_limit"] in ("velocity CFL", "viscous", "force")
+    assert st["density_iterations"] >= 1  # the first frame's water starts to press on the floor
+    assert 0 <= st["density_iterations_max"] <= st["density_iterations"]
+    assert st["density_iterations_max"] <= f.cfg.max_iterations
+    assert st["divergence_iterations"] >= 0
+    f.advance(0.0)  # a frame of no time: no substeps, so no iterations
+    st = f.stats()
+    assert st["substeps"] == 0 and st["density_iterations"] == 0 and st["divergence_iterations"] == 0
+
+
+def test_a_solve_stopped_at_the_cap_is_a_warning():
+    f = sim.build(column(height=0.12, solver="dfsph", max_iterations=1, density_tolerance=1e-6))
+    f.advance(1 / 30)
+    warnings = f.stats()["solver_warnings"]
+    assert any("density solve stopped at the cap of 1 iterations" in w for w in warnings)
+
+
+def test_a_diverging_solve_is_a_sim_error():
+    f = sim.build(column(height=0.04, solver="dfsph"))
+    with pytest.raises(sim.SimError, match="diverged"):
+        f.solver.scheme.record("pressure", 7, float("nan"), float("nan"), False)
+    with pytest.raises(sim.SimError, match="density solve diverged"):
+        f.solver.scheme.record("pressure", 100, 0.8, 3.0, False)
+
+
+def test_larger_steps_than_wcsph():
+    # the velocity CFL, not the sound speed: far fewer substeps for the same frame
+    counts = {}
+    for solver in ("wcsph", "dfsph"):
+        f = sim.build(glass(solver=solver))
+        f.advance(1 / 30)
+        counts[solver] = f.stats()["substeps"]
+    assert counts["dfsph"] * 4 <= counts["wcsph"]
+
+
+def test_a_dragged_glass_pushes_the_water_without_compressing_it():
+    f = sim.build(glass(solver="dfsph"))
+    for _ in range(10):
+        f.advance(1 / 30)
+    peak = 0.0
+    for k in range(15):  # 0.3 m/s to the right, then back
+        x = 0.01 * (k + 1) if k < 8 else 0.01 * (15 - k)
+        f.advance(1 / 30, sim.Control(container_position=(x, 0.0, 0.0)))
+        st = f.stats()
+        peak = max(peak, st["density_error_max"])
+        s = f.state()
+        d = s.positions - np.array(s.container["position"])
+        assert (np.hypot(d[:, 0], d[:, 2]) <= 0.04 + 1e-4).all() and (d[:, 1] >= -1e-4).all()
+    assert peak < 0.03
+
+
+def test_the_wall_velocity_enters_the_density_change():
+    # Water at rest in a glass that moves at 0.5 m/s: relative to the wall it moves, so the
+    # walls' share of the density change is non-zero and the first solve pushes back at once.
+    f = sim.build(glass(solver="dfsph"))
+    f.advance(1 / 30)
+    f.advance(1 / 60, sim.Control(container_position=(0.5 / 60, 0.0, 0.0)))
+    v = f.state().velocities
+    assert v[:, 0].mean() > 0.1  # the water is carried along in the frame it was pushed
+    assert f.stats()["density_error_max"] < 0.03
+
+
+def test_shaken_glass_at_10g_and_large_steps_stays_finite():
+    f = sim.build(glass(solver="dfsph", dt_max=0.01))
+    freq = 5.0
+    amp = 10 * G / (2 * math.pi * freq) ** 2
+    for k in range(20):
+        t = (k + 1) / 60
+        f.advance(1 / 60, sim.Control(container_position=(amp * math.sin(2 * math.pi * freq * t), 0, 0)))
+    st = f.state()
+    assert np.isfinite(st.positions).all() and np.isfinite(st.pressures).all()
+    assert (st.pressures >= 0).all()
