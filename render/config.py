@@ -9,8 +9,9 @@ dict. Each bad value raises RenderConfigError naming the key, e.g.
               in particle spacings); smoothing (stamp sigma, in spacings); max_grid (voxels per
               axis at most; voxels grow when the fluid spreads further); step (march step, voxels);
               bisection (steps towards the surface, then one secant step);
-              refraction = "two_surface" (the paper: back surface marched, exact Fresnel with total
-              internal reflection on the way out) | "single" (one refraction, no back surface);
+              refraction = "two_surface" (the paper: back surface marched, or met at the container's
+              wall or the table where water fills the way, exact Fresnel with total internal
+              reflection on the way out) | "single" (one refraction, no back surface);
               absorption = [r, g, b] Beer-Lambert coefficients in 1/m ([0, 0, 0] compiles it out);
               container = true | false (draw the glass/box; false compiles it out).
 [camera]      position, target (m, y up), fov (vertical, degrees); follow = "none" | "water" (the

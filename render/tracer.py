@@ -4,7 +4,8 @@ Per pixel: the camera ray enters the volume's box at I and leaves at O; that spa
 to the depth range its screen tile allows (from the cells that hold surface, see tile_ranges); it
 marches, jumping over EMPTY blocks, until a sample lies inside; bisection between the last outside
 and the first inside sample, then one secant step, converges to the surface point C. The
-refracted ray then marches inside the fluid (jumping over FULL blocks) to the back surface. The
+refracted ray leaves at the container's wall or the table when water fills the way there
+(render.exits), else it marches inside the fluid (jumping over FULL blocks) to the back surface. The
 thin container is composited on top analytically. Work is in voxel coordinates inside the volume;
 distances convert back to metres for absorption and for depth ordering against the container.
 Features a scene does not use (back surface, absorption, container) are compiled out through
