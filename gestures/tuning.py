@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -147,7 +148,7 @@ def clips(set_name: str, seed: int, n: int) -> list[TuningClip]:
     return out
 
 
-def render_clip(clip: TuningClip, set_name: str, media, patch: synth.HandPatch) -> list[np.ndarray]:
+def render_clip(clip: TuningClip, set_name: str, media: Path, patch: synth.HandPatch) -> list[np.ndarray]:
     """The clip's frames (uint8 BGR at the set's capture size, 30 fps)."""
     from gestures import camera_sim
 
@@ -166,7 +167,7 @@ def render_clip(clip: TuningClip, set_name: str, media, patch: synth.HandPatch) 
     return out
 
 
-def signer_look(set_name: str, seed: int) -> dict:
+def signer_look(set_name: str) -> dict:
     """The drawn camera of a set's signer negatives (the middle of each range)."""
     look = SETS[set_name]
     return {"exposure": 0.0, "light": sum(look.light) / 2, "noise": sum(look.noise) / 2,

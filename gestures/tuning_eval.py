@@ -178,7 +178,7 @@ def track_signer(set_name: str, path: Path, tracker_kind: str, num_hands: int) -
     from gestures import camera_sim, synth
 
     look = tuning.SETS[set_name]
-    drawn = tuning.signer_look(set_name, 0)
+    drawn = tuning.signer_look(set_name)
     name = f"{set_name}_{path.stem.replace('intelsv__', '')}"
     parts = (set_name, path.name, sorted(drawn.items()), look.size, look.scene_scale, _tag(tracker_kind),
              num_hands)
