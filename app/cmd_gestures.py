@@ -25,6 +25,8 @@ def register(sub) -> None:
     p.add_argument("source", nargs="?", help="webcam:N | video file | .jsonl landmark recording")
     p.add_argument("--json", action="store_true", help="one JSON object per event on stdout, nothing else")
     p.add_argument("--frames", type=int, default=None, help="stop after N frames")
+    p.add_argument("--zoom", action="store_true",
+                   help="add the small-hand finder (for pictures wider than 640: far visitors)")
     p.add_argument("--report", action="store_true",
                    help="evaluate on generated near/far/dim/noisy sets and the signer clips: "
                         "precision, recall, false events and latency per set")
@@ -64,7 +66,7 @@ def _run(args) -> int:
     tracker = None
     try:
         if not args.source.lower().endswith(".jsonl"):
-            tracker = _tracker()
+            tracker = _tracker(args.zoom)
         inter = Interaction()
         n = seen = 0
         spent = 0.0
@@ -95,10 +97,14 @@ def _run(args) -> int:
     return 0
 
 
-def _tracker():
+def _tracker(zoom: bool = False):
     try:
         from gestures.tracker import HandTracker
 
+        if zoom:
+            from gestures.zoom import ZoomTracker
+
+            return ZoomTracker()
         return HandTracker()
     except Exception as e:  # noqa: BLE001 - missing model or runtime: one line
         raise UserError(f"hand tracker unavailable: {e}") from None
