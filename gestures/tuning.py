@@ -114,19 +114,23 @@ def _negative(kind: str, rng: np.random.Generator):
     return w(_u(rng, (0.3, 0.45)), amp=_u(rng, (1.0, 1.5))), 4.5  # too slow to be a wave
 
 
-POSITIVE = ("wave", "wave", "wave", "push", "push", "early_push", "visit")
+# Kinds come in this order from a random start, so any 6 labelled clips in a row hold at least
+# two waves and two pushes (a set drawn kind by kind at random could lack one).
+POSITIVE = ("wave", "push", "wave", "early_push", "wave", "visit", "push")
 NEGATIVE = ("vertical", "drift", "pull", "still", "swipe", "slow", "closed")
 
 
 def clips(set_name: str, seed: int, n: int) -> list[TuningClip]:
-    """n clips of one set (about 2/3 positives), the same for the same (set, seed, n)."""
+    """n clips of one set (2/3 labelled), the same for the same (set, seed); a smaller n gives
+    the first clips of a larger one."""
     look = SETS[set_name]
     rng = np.random.default_rng([seed, sorted(SETS).index(set_name)])
+    start_pos, start_neg = int(rng.integers(len(POSITIVE))), int(rng.integers(len(NEGATIVE)))
     out = []
     for i in range(n):
         positive = i % 3 != 2
-        kind = POSITIVE[int(rng.integers(len(POSITIVE)))] if positive \
-            else NEGATIVE[int(rng.integers(len(NEGATIVE)))]
+        kind = POSITIVE[(start_pos + i - i // 3) % len(POSITIVE)] if positive \
+            else NEGATIVE[(start_neg + i // 3) % len(NEGATIVE)]
         still = OPEN_STILLS[int(rng.integers(len(OPEN_STILLS)))]
         if positive:
             motion, seconds, truth, appear = _positive(kind, rng)

@@ -87,8 +87,9 @@ class ZoomTracker:
         if self._roi is not None:
             if self.recheck_every and self._n % self.recheck_every == 0:
                 near = self._main(bgr, t)
-                if near:
-                    self._roi = None
+                if near and max(h.palm_width for h in near) >= self._roi[2] / self.follow_palms:
+                    self._roi = None  # a nearer (larger) hand: the main landmarker takes over
+                    self._main_had_hand = True
                     return near
             hands = self._follow(bgr, t, size)
             if hands or self._roi is not None:

@@ -105,31 +105,32 @@ def test_legacy_fallback_agrees_with_tasks(media):
 
 
 def test_zoom_finds_a_far_hand(media):
-    """A still open hand of about 20 px (at 640x480) in a 1280x720 picture: the small-hand finder
-    finds it and keeps it, at the right place (here after the main landmarker lets go of the
-    background woman's fist: it scans only while the main one tracks nothing)."""
-    from gestures import tuning, tuning_eval
+    """A still open hand of 12 px (at 640x480; 18 px in the 1280x720 picture), a signer behind it:
+    the main landmarker alone never finds it; the small-hand finder does, in a scan, and follows
+    it at the right place (until the main landmarker finds the signer's larger hand again)."""
+    from gestures import synth, tuning, tuning_eval
     from gestures.zoom import ZoomTracker
 
-    clip = tuning.clips("far", 1, 3)[2]
-    assert clip.name.endswith("_still") and clip.palm < 25
-    clip.seconds = 1.5
+    look = {"exposure": 1 / 250, "light": 1.0, "noise": 1.0, "jpeg": 0, "defocus": 0.0}
+    clip = tuning.TuningClip("small", tuning.OPEN_STILLS[0], "intelsv__asl_please.mkv", synth.still, 2.0,
+                             [], 12.0, (0.3, 0.45), look=look, seed=1)
     frames = tuning.render_clip(clip, "far", media, tuning_eval._patch(media, clip.still))
-    centre = np.array(clip.centre) * (1280, 720)
-    pw = clip.palm * 720 / 480
+    centre, pw = np.array(clip.centre) * (1280, 720), 12.0 * 720 / 480
 
     def found(tracker):
         hits = 0
         for i, img in enumerate(frames):
             hands = tracker.observe_image(img, i / 30.0)
             hits += any(np.linalg.norm(h.palm_center_px - centre) < pw for h in hands)
+        tracker.close()
         return hits
 
-    with ZoomTracker(num_hands=1) as z:
-        zoomed, modes = found(z), dict(z.stats)
-    print(f"far still hand, palm {pw:.0f} px at 1280x720: zoom found it in {zoomed}/{len(frames)} "
-          f"frames, modes {modes}")
-    assert zoomed >= 0.5 * len(frames) and modes["follow"] > 0
+    plain = found(tuning_eval.make_tracker("plain", 1))
+    z = ZoomTracker(num_hands=1)
+    zoomed, modes = found(z), dict(z.stats)
+    print(f"far still hand, palm {pw:.0f} px at 1280x720: main landmarker {plain}/{len(frames)} "
+          f"frames, with the small-hand finder {zoomed}/{len(frames)}, modes {modes}")
+    assert plain == 0 and zoomed >= 8 and modes["follow"] >= 8
 
 
 def test_wide_camera_gets_the_small_hand_finder():
