@@ -1,5 +1,7 @@
-"""Performance measurements for `waterdrop bench`: ms per SPH step against particle count, the
-saving of compiled-out surface tension, the renderer, and SPlisHSPlasH side by side.
+"""Performance measurements for `waterdrop bench`: simulated seconds per wall second for both
+time-step schemes against SPlisHSPlasH's DFSPH (app/throughput.py), ms per SPH step against
+particle count, the saving of compiled-out surface tension, the renderer, and SPlisHSPlasH's
+WCSPH side by side.
 
 The dam-break block matches the peer's (reference/peers.md): 20 x 25 x 20 particles at 0.05 m
 spacing in a 4 x 3 x 1.5 m box for 10k, resized for other counts.
@@ -77,11 +79,17 @@ def _run_substeps(fluid, count: int) -> int:
 
 
 def run(particle_counts=(1000, 5000, 10000, 20000), steps: int = 100, render: bool = True,
-        peer: bool = True, progress=None) -> dict:
+        peer: bool = True, progress=None, throughput_counts=(5000, 10000, 20000),
+        sim_seconds: float = 0.5) -> dict:
+    from app import throughput
     from sim import backend
 
     name = backend.init()
-    out: dict = {"backend": name, "device": backend.device(), "sim": [], "render": [], "peer": None}
+    out: dict = {"backend": name, "device": backend.device(), "sim": [], "render": [], "peer": None,
+                 "throughput": [], "peer_dfsph": None}
+    out["throughput"] = throughput.rows(throughput_counts, sim_seconds)
+    if peer and out["throughput"]:
+        out["peer_dfsph"] = throughput.peer_row(out["throughput"], sim_seconds)
     for n in particle_counts:
         row = time_steps(block_scene(n), steps)
         row["scene"] = "dam_break_block"

@@ -7,6 +7,7 @@ segfaults on Debian unless the system libGLdispatch is preloaded (its bundled co
 libGLX), so the subprocess gets LD_PRELOAD; OMP_NUM_THREADS defaults to the core count.
 
     splash_wcsph_block(particles, steps)  -> {"name", "particles", "ms_per_step", ...} | None
+    splash_dfsph_block(particles, sim_s)  -> {"name", "particles", "sim_s_per_wall_s", ...} | None
     splash_dam_break(level)               -> the dam-break comparison for `validate` (dict, with
                                               "reason" instead of "error" when it did not run)
     unavailable_reason()                  -> None when the peer can run, else why not
@@ -119,6 +120,7 @@ def _material() -> dict:
             "XSPH": {"xsph": 0.1, "xsphBoundary": 0.0}}
 
 
+SPACING_BLOCK = 0.05
 BLOCK_START = [-1.95, 0.05, -0.5]  # the block's corner in the 4 x 3 x 1.5 m box centred at (0, 1.5, 0)
 
 
@@ -153,6 +155,36 @@ def splash_wcsph_block(particles: int, steps: int) -> dict | None:
         return None
     return {"name": NAME, "particles": r["particles"], "ms_per_step": r["ms_per_step"], "steps": r["steps"],
             "median_ms_per_step": r["median_ms_per_step"], "dt": dt, "threads": r["omp_threads"]}
+
+
+def _dfsph_config(radius: float) -> dict:
+    # the stock DamBreakModel settings (reference/peers.md): CFL time step up to 5 ms, mean
+    # density error 0.05 %, divergence error 0.1 %, the divergence solve on
+    return {"particleRadius": radius, "numberOfStepsPerRenderUpdate": 4, "gravitation": [0, -9.81, 0],
+            "timeStepSize": 0.001, "cflMethod": 1, "cflFactor": 1, "cflMaxTimeStepSize": 0.005,
+            "boundaryHandlingMethod": 2, "enablePartioExport": False, "enableVTKExport": False,
+            "simulationMethod": 4,
+            "DFSPH": {"minIterations": 2, "maxIterations": 100, "maxError": 0.05, "maxIterationsV": 100,
+                      "maxErrorV": 0.1, "enableDivergenceSolver": True}}
+
+
+def splash_dfsph_block(particles: int, sim_seconds: float) -> dict | None:
+    """Simulated seconds per wall second of SPlisHSPlasH's DFSPH on the dam-break block from its
+    start (initialisation excluded); None (reason logged) when the peer is not installed or fails."""
+    scene = block_scene(particles)
+    scene["Configuration"] = _dfsph_config(SPACING_BLOCK / 2)
+    scene["Materials"] = [{"id": "Fluid", "density0": 1000, "viscosityMethod": 1,
+                           "Standard viscosity": {"viscosity": 0.01}}]
+    try:
+        r = run_scene({"scene": scene, "stop_at": sim_seconds, "front": None})
+    except RuntimeError as e:
+        log.info("peer skipped: %s", e)
+        return None
+    wall = r["step_wall_s"]
+    return {"name": "SPlisHSPlasH DFSPH", "particles": r["particles"], "sim_seconds": sim_seconds,
+            "wall_s": round(wall, 3), "sim_s_per_wall_s": round(sim_seconds / wall, 4) if wall else None,
+            "steps": r["steps"], "dt_mean": r["dt_mean"], "threads": r["omp_threads"],
+            "loadavg": r.get("loadavg")}
 
 
 def dam_break_scene(level: int) -> tuple[dict, float]:

@@ -16,9 +16,9 @@ without compressing it. The walls take no reaction (they follow the hand).
 One Jacobi step updates every k_i by alpha_i s_i / dt^2, where
     alpha_i = 1 / ( |sum_j m grad W_ij + rho0 G_i|^2 + sum_j |m grad W_ij|^2 )
 is the inverse of the residual's own dependence on k_i (the DFSPH factor), then projects k_i
-onto k_i >= 0 (a fluid pulls on nothing: free surfaces stay free). The k of the last step warm
-starts the next (the density solve's in full, the divergence solve's at half, as SPlisHSPlasH
-does). The error is the mean (and the peak: a mean alone lets a small scene's floor layer fall
+onto k_i >= 0 (a fluid pulls on nothing: free surfaces stay free). 0.8 of the last step's k
+warm starts the next (measured on a settled column: the full value overshoots and keeps the
+water moving, half of it takes twice the iterations). The error is the mean (and the peak: a mean alone lets a small scene's floor layer fall
 while the bulk is exact) of the complementarity residual over rho0 (|s_i| where k_i > 0, a
 warm start that pushes too hard counts; max(s_i, 0) where k_i = 0), summed in blocks and returned
 by the kernel, so an iteration is one launch and one small read. Jacobi with the full step
@@ -70,21 +70,30 @@ class Projection:
 
     @ti.func
     def factor(self, n, dt):
+        """Neighbour lists, the density (as Particles.density: self term, neighbours, the walls'
+        share) and the DFSPH factor, in one pass over the neighbours."""
         P = self.P
+        P.grid.overflow[None] = 0
         ti.loop_config(serialize=P.serial_heavy)
         for i in range(n):
+            P.grid.collect(i, P.x)
             xi = P.x[i]
+            r = P.self_density
             gsum = vec3(0.0)
             g2 = 0.0
             for k in range(P.grid.nnbr[i]):
-                g = P.mass * P.grad_w(xi - P.x[P.grid.nbr[i, k]])
+                d = xi - P.x[P.grid.nbr[i, k]]
+                r += P.mass * P.w(d)
+                g = P.mass * P.grad_w(d)
                 gsum += g
                 g2 += g.dot(g)
             if ti.static(self.W.active):
+                r += P.rho0 * self.W.share(xi)
                 wg = P.rho0 * self.W.gradient(xi)
                 self.wall_g[i] = wg
                 self.wall_v[i] = self.W.velocity_at(xi)
                 gsum += wg
+            P.rho[i] = r
             den = gsum.dot(gsum) + g2
             a = 0.0
             if den > self.denominator_floor:
@@ -150,10 +159,7 @@ class Projection:
                 x0 = P.x[i]
                 xc, _vc = self.W.collide(x0 + dt * v, v, self.motion.margin(i))
                 v = (xc - x0) / dt
-            P.tmp3[i] = v
-        ti.loop_config(serialize=P.serial_light)
-        for i in range(n):
-            P.v[i] = P.tmp3[i]
+            P.v[i] = v  # in place: the loop reads no neighbour's velocity
 
     @ti.func
     def _residual(self, sv: ti.template(), n, dt, density: ti.template()):

@@ -66,7 +66,7 @@ class DFSPH:
         self.forces = ForcePass(particles, effects)  # gravity and the non-pressure units
         prepare = [(u.phase, u.prepare) for u in effects if hasattr(u, "prepare")]
         correct = [(u.phase, u.correct) for u in effects if hasattr(u, "correct")]
-        density = [("density", particles.density), ("density", self.projection.factor)]
+        density = [("density", self.projection.factor)]  # density and factor in one pass
         self.refresh = Passes([*density, ("density", self.projection.reset)], sort=True)
         self.stages = [
             Passes(density, sort=True),
