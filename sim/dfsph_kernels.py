@@ -18,12 +18,13 @@ One Jacobi step updates every k_i by alpha_i s_i / dt^2, where
 is the inverse of the residual's own dependence on k_i (the DFSPH factor), then projects k_i
 onto k_i >= 0 (a fluid pulls on nothing: free surfaces stay free). 0.8 of the last step's k
 warm starts the next (measured on a settled column: the full value overshoots and keeps the
-water moving, half of it takes twice the iterations). The error is the mean (and the peak: a mean alone lets a small scene's floor layer fall
-while the bulk is exact) of the complementarity residual over rho0 (|s_i| where k_i > 0, a
-warm start that pushes too hard counts; max(s_i, 0) where k_i = 0), summed in blocks and returned
-by the kernel, so an iteration is one launch and one small read. Jacobi with the full step
-(relaxation 1) diverges with the spiky gradient here (a high-frequency mode grows); 0.5
-converges on every scene tried.
+water moving, half of it takes twice the iterations). The error is the mean (and the peak: a
+mean alone lets a small scene's floor layer fall while the bulk is exact) of the
+complementarity residual over rho0 (|s_i| where k_i > 0, a warm start that pushes too hard
+counts; max(s_i, 0) where k_i = 0), summed in blocks and returned by the kernel, so an
+iteration is one launch and one small read. Jacobi with the full step (relaxation 1)
+diverges with the spiky gradient here (a high-frequency mode grows); 0.5 converges on every
+scene tried.
 """
 
 import taichi as ti
@@ -57,6 +58,9 @@ class Projection:
         self.alpha = ti.field(ti.f32, shape=cap)
         self.wall_g = ti.Vector.field(3, ti.f32, shape=cap)  # rho0 G_i
         self.wall_v = ti.Vector.field(3, ti.f32, shape=cap)  # the wall's velocity at x_i
+        # m grad W_ij per neighbour, once a step: each iteration reads it in list order instead
+        # of gathering x_j and evaluating the kernel again (two neighbour loops an iteration)
+        self.mgw = ti.Vector.field(3, ti.f32, shape=(cap, P.grid.max_nb))
         self.density = Solve(P, 0.8)
         self.divergence = Solve(P, 0.8)
         self.blocks = (cap + BLOCK - 1) // BLOCK
@@ -85,6 +89,7 @@ class Projection:
                 d = xi - P.x[P.grid.nbr[i, k]]
                 r += P.mass * P.w(d)
                 g = P.mass * P.grad_w(d)
+                self.mgw[i, k] = g
                 gsum += g
                 g2 += g.dot(g)
             if ti.static(self.W.active):
@@ -142,14 +147,9 @@ class Projection:
         ti.loop_config(serialize=P.serial_heavy)
         for i in range(n):
             ki = sv.dk[i]
-            xi = P.x[i]
             a = vec3(0.0)
             for k in range(P.grid.nnbr[i]):
-                j = P.grid.nbr[i, k]
-                kk = ki + sv.dk[j]
-                if kk != 0.0:
-                    a += kk * P.grad_w(xi - P.x[j])
-            a *= P.mass
+                a += (ki + sv.dk[P.grid.nbr[i, k]]) * self.mgw[i, k]
             if ti.static(self.W.active):
                 a += ki * self.wall_g[i]
             v = P.v[i] - dt * a
@@ -166,13 +166,10 @@ class Projection:
         P = self.P
         ti.loop_config(serialize=P.serial_heavy)
         for i in range(n):
-            xi = P.x[i]
             vi = P.v[i]
             d = 0.0
             for k in range(P.grid.nnbr[i]):
-                j = P.grid.nbr[i, k]
-                d += (vi - P.v[j]).dot(P.grad_w(xi - P.x[j]))
-            d *= P.mass
+                d += (vi - P.v[P.grid.nbr[i, k]]).dot(self.mgw[i, k])
             if ti.static(self.W.active):
                 d += (vi - self.wall_v[i]).dot(self.wall_g[i])
             s = dt * d
