@@ -26,7 +26,7 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="one JSON object per event on stdout, nothing else")
     p.add_argument("--frames", type=int, default=None, help="stop after N frames")
     p.add_argument("--zoom", action="store_true",
-                   help="add the small-hand finder (for pictures wider than 640: far visitors)")
+                   help="add the experimental small-hand finder (pictures wider than 640)")
     p.add_argument("--report", action="store_true",
                    help="evaluate on generated near/far/dim/noisy sets and the signer clips: "
                         "precision, recall, false events and latency per set")
@@ -34,9 +34,9 @@ def register(sub) -> None:
                    help="with --report: comma-separated sets (near, far, dim, noisy)")
     p.add_argument("--seed", type=int, default=3, help="with --report: the seed the sets are drawn from")
     p.add_argument("--clips", type=int, default=9, help="with --report: clips per set")
-    p.add_argument("--tracker", choices=("zoom", "plain"), default="zoom",
-                   help="with --report: zoom (the small-hand finder, default) or plain "
-                        "(one landmarker at 640 wide)")
+    p.add_argument("--tracker", choices=("plain", "zoom"), default="plain",
+                   help="with --report: plain (the kiosk's landmarker at 640 wide, default) or zoom "
+                        "(with the experimental small-hand finder)")
     p.add_argument("--no-signers", action="store_true", help="with --report: leave out the signer negatives")
     p.add_argument("--details", action="store_true", help="with --report: list every clip that went wrong")
     p.add_argument("--labelled", action="store_true",

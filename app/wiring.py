@@ -152,16 +152,9 @@ def configure_camera(scene) -> None:
 
 
 def make_tracker(hands: int = 2):
-    """The hand tracker; with a camera set to capture wider than 640 (the scene's
-    gestures.camera_size) the small-hand finder too (gestures/zoom.py)."""
-    from gestures.sources import camera_defaults
     from gestures.tracker import HandTracker
 
     try:
-        if camera_defaults().size[0] > 640:
-            from gestures.zoom import ZoomTracker
-
-            return ZoomTracker(num_hands=hands)
         return HandTracker(num_hands=hands)
     except Exception as e:  # noqa: BLE001 - a missing model is bad set-up, said in one line
         raise UserError(f"hand tracker unavailable: {e}") from None

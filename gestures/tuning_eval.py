@@ -29,7 +29,7 @@ log = logging.getLogger(__name__)
 CACHE_VERSION = "2"
 FPS = 30.0
 TRACKERS = ("plain", "zoom")  # plain: one landmarker on a 640-wide picture; zoom: small-hand finder too
-ZOOM_VERSION = "3"  # part of the cache key of landmarks tracked by the zoom tracker
+ZOOM_VERSION = "4"  # part of the cache key of landmarks tracked by the zoom tracker
 
 
 def _tag(tracker_kind: str) -> str:

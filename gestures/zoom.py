@@ -11,8 +11,9 @@ best useful size (e.g. 1280x720) and
   palm detection;
 - once that finds a hand, it follows it in its own square (`follow_palms` palm widths, centred
   on the palm, at full resolution), so the hand stays large for the landmark model and the main
-  landmarker rests; a hand that grows past `handoff_px` (in the 640-wide picture) goes back to
-  the main landmarker, and every `recheck_every`-th frame the main one looks for a nearer hand.
+  landmarker rests until the hand is lost (a hand handed back to it mid-push came out small
+  again, as a fresh detection does, and the push was missed); every `recheck_every`-th frame the
+  main one looks for a larger hand and takes over if it finds one.
 
 Landmarks come back in the full picture's normalised coordinates. `stats` counts frames per
 mode for the cost report.
@@ -59,13 +60,13 @@ class ZoomTracker:
     """tracker.observe(frame) -> list[HandObservation], like HandTracker, for small far hands."""
 
     def __init__(self, num_hands: int = 2, main_width: int = 640, tile_px: int = 360, zoom_px: int = 256,
-                 scan_every: int = 1, follow_palms: float = 5.0, handoff_px: float = 45.0,
-                 recheck_every: int = 15, keep_lost: int = 4) -> None:
+                 scan_every: int = 1, follow_palms: float = 5.0, recheck_every: int = 15,
+                 keep_lost: int = 4) -> None:
         self.main = HandTracker(num_hands=num_hands)
         self.zoom = HandTracker(num_hands=1)
         self.api = f"{self.main.api}+zoom"
         self.main_width, self.tile_px, self.zoom_px = main_width, tile_px, zoom_px
-        self.scan_every, self.follow_palms, self.handoff_px = scan_every, follow_palms, handoff_px
+        self.scan_every, self.follow_palms = scan_every, follow_palms
         self.recheck_every, self.keep_lost = recheck_every, keep_lost
         self._roi: tuple[float, float, float] | None = None  # followed square (x0, y0, side), full px
         self._lost = 0
@@ -149,10 +150,9 @@ class ZoomTracker:
             return []
         self._lost = 0
         hand = found[0]
-        if hand.palm_width * self.main_width / size[0] >= self.handoff_px:
-            self._roi = None  # near enough for the main landmarker
-        else:
-            self._roi = self._square(hand, size)
+        # followed until lost, however large it grows: handing a hand over to the main landmarker
+        # means a fresh detection (first sizes small), which broke pushes in the middle
+        self._roi = self._square(hand, size)
         return found
 
     def _square(self, hand: HandObservation, size: tuple[int, int]) -> tuple[float, float, float]:

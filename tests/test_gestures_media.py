@@ -131,22 +131,3 @@ def test_zoom_finds_a_far_hand(media):
     print(f"far still hand, palm {pw:.0f} px at 1280x720: main landmarker {plain}/{len(frames)} "
           f"frames, with the small-hand finder {zoomed}/{len(frames)}, modes {modes}")
     assert plain == 0 and zoomed >= 8 and modes["follow"] >= 8
-
-
-def test_wide_camera_gets_the_small_hand_finder():
-    from app import wiring
-    from gestures import sources
-    from gestures.camera import CameraSettings
-    from gestures.tracker import HandTracker
-    from gestures.zoom import ZoomTracker
-
-    sources.configure_cameras(CameraSettings(size=(1280, 720)))
-    try:
-        tr = wiring.make_tracker(1)
-        assert isinstance(tr, ZoomTracker)
-        tr.close()
-    finally:
-        sources.configure_cameras(CameraSettings())
-    tr = wiring.make_tracker(1)
-    assert isinstance(tr, HandTracker)
-    tr.close()
