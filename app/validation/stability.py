@@ -260,11 +260,7 @@ def run_entry(entry: Entry, quick: bool = False) -> dict:
     st = fluid.state()
     e0 = energy(st.positions, st.velocities, cfg.gravity) if n else 0.0
     height = float(np.ptp(st.positions[:, 1]) + cfg.spacing) if n else 0.0
-    # leaks count from the first frame on; particles the scene itself puts outside are reported apart
-    m = {"max_density_ratio": float(st.densities.max() / rho0) if n else 0.0, "max_speed": 0.0,
-         "energy_drift": 0.0, "energy_end": 0.0, "leaked": 0,
-         "outside_at_start": leaked(st.positions, st.container, cfg.spacing), "finite": True,
-         "dt_min": None, "dt_max": None, "dt_limits": set(), "steps": 0}
+    m = _start_metrics(st, cfg, n)
     t_end = entry.t_end * (entry.quick_scale if quick else 1.0)
     frames = max(1, round(t_end / entry.frame)) if t_end > 0 else None
     k = 0
@@ -294,13 +290,36 @@ def run_entry(entry: Entry, quick: bool = False) -> dict:
     if n:
         _sample(fluid.state(), m, cfg, rho0, e0)
     m["steps"] = fluid.stats()["steps"]
-    if height > 0 and np.linalg.norm(cfg.gravity) > 0:
-        m["energy_drift"] /= float(np.linalg.norm(cfg.gravity)) * height
-        m["energy_end"] /= float(np.linalg.norm(cfg.gravity)) * height
+    _scale_energy(m, cfg.gravity, height)
+    out.update(_metrics(m))
+    problems = _problems(m, entry)
+    out["wall_s"] = round(time.perf_counter() - t0, 3)
+    out["status"] = "failed" if problems else "passed"
+    out["ok"] = not problems
+    out["detail"] = ("; ".join(problems) + " | " if problems else "") + _summary(out)
+    return out
+
+
+def _start_metrics(st, cfg, n: int) -> dict:
+    # leaks count from the first frame on; particles the scene itself puts outside are reported apart
+    return {"max_density_ratio": float(st.densities.max() / cfg.rest_density) if n else 0.0, "max_speed": 0.0,
+            "energy_drift": 0.0, "energy_end": 0.0, "leaked": 0,
+            "outside_at_start": leaked(st.positions, st.container, cfg.spacing), "finite": True,
+            "dt_min": None, "dt_max": None, "dt_limits": set(), "steps": 0}
+
+
+def _scale_energy(m: dict, gravity, height: float) -> None:
+    """Energy drift in units of g * fluid height where there is gravity, else per unit mass."""
+    g = float(np.linalg.norm(gravity))
+    if height > 0 and g > 0:
+        m["energy_drift"] /= g * height
+        m["energy_end"] /= g * height
         m["energy_scale"] = "g * fluid height"
     else:
         m["energy_scale"] = "per unit mass (J/kg)"
-    out.update(_metrics(m))
+
+
+def _problems(m: dict, entry: Entry) -> list[str]:
     problems = []
     if not m["finite"]:
         problems.append("non-finite values without a SimError")
@@ -312,11 +331,7 @@ def run_entry(entry: Entry, quick: bool = False) -> dict:
         problems.append(f"max speed {m['max_speed']:.3g} m/s above {entry.vmax_bound:.3g}")
     if entry.energy_gate and m["energy_drift"] > 0.05:
         problems.append(f"energy gained {m['energy_drift']:.3g} of g*height")
-    out["wall_s"] = round(time.perf_counter() - t0, 3)
-    out["status"] = "failed" if problems else "passed"
-    out["ok"] = not problems
-    out["detail"] = ("; ".join(problems) + " | " if problems else "") + _summary(out)
-    return out
+    return problems
 
 
 def _sample(st, m: dict, cfg, rho0: float, e0: float) -> None:
