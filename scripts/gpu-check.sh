@@ -51,12 +51,12 @@ step setup 240 scripts/setup.sh
 py=.venv/bin/python
 if [ "$cpu" = 1 ]; then
   export WATERDROP_BACKEND=cpu
-  bench=(--particles 1000 --steps 5 --no-render --no-peer)
+  bench=(--particles 1000 --steps 5 --no-render --no-peer --throughput-particles 1000 --sim-seconds 0.1)
   kiosk=(--scene kiosk-cpu --size 320x180 --frames 20)
   render=(--scene kiosk-cpu --size 1920x1080 --frames 2)
 else
   export WATERDROP_BACKEND=cuda
-  bench=(--particles 1000,5000,10000,20000 --steps 100 --no-peer)
+  bench=(--particles 1000,5000,10000,20000 --steps 100 --no-peer --throughput-particles 10000,100000)
   kiosk=(--scene kiosk --exact-scene --frames 300)
   render=(--scene kiosk --exact-scene --size 1920x1080 --frames 60)
 fi

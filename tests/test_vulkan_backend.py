@@ -29,10 +29,16 @@ ROOT = Path(__file__).resolve().parent.parent
 RUNNER = ROOT / "tests" / "backend_run.py"
 ICD_DIRS = [Path("/usr/share/vulkan/icd.d"), Path("/etc/vulkan/icd.d")]
 
+# WCSPH: DFSPH stops its iterations on an error threshold, so the last bit of a float sum can
+# change an iteration count and the two runs part after a frame (same statistics, other particles)
 SCENE = """
 [scene]
 extends = "kiosk-cpu"
 name = "backend-compare"
+[physics]
+solver = "wcsph"
+stiffness = 25.0
+cfl = 0.6
 [fluid]
 spacing = 0.014
 [[fluid.cylinder]]
