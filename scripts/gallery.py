@@ -22,9 +22,9 @@ from PIL import Image
 
 ROOT = Path(__file__).resolve().parent.parent
 VISIT = ROOT / "recordings" / "visit_wave_drag_push.jsonl"
-# The frame of the visit each still shows: the kiosk and the glass mid-drag, the cube as its
-# corners round off, the drops after the hand has flung them.
-STILL_FRAME = {"kiosk": 110, "glass": 110, "cube": 12, "drops": 150}
+# The frame of the visit each still shows: the kiosk and the glass mid-drag, the cube rounded
+# into a drop, the drops after the hand has flung them.
+STILL_FRAME = {"kiosk": 110, "glass": 110, "cube": 60, "drops": 150}
 CLIP_EVERY = 3  # keep every third frame: 10 frames/s from the 30 of the visit
 CLIP_WIDTH = 320
 SIZE = "640x360"  # every still at the CPU kiosk's size (the other -cpu scenes run at 320x180)
