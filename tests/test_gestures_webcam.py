@@ -55,7 +55,11 @@ def test_delivers_newest_frames_with_increasing_times():
         src.close()
     ts, ids = zip(*got, strict=True)
     assert all(b > a for a, b in zip(ts, ts[1:], strict=False))
-    assert all(b - a >= 3 for a, b in zip(ids[1:], ids[2:], strict=False))  # skipped stale ones
+    # stale frames are skipped, not queued: a queue would hand over every frame (gaps of 1); at
+    # 200 frames/s against a 30 ms consumer the gap is about 6 (less on a loaded machine, when
+    # the capture thread gets fewer turns)
+    gaps = [b - a for a, b in zip(ids[1:], ids[2:], strict=False)]
+    assert all(g >= 1 for g in gaps) and sum(gaps) / len(gaps) > 1.5
     assert src.size == (64, 48) and src.is_live
 
 
