@@ -101,7 +101,7 @@ def _label(spec: dict) -> str:
 
 
 def _run(args) -> int:
-    from app.validation import job, report
+    from app.validation import report
     from app.validation.progress import Progress
 
     cases, stability = _selected(args)
@@ -124,28 +124,7 @@ def _run(args) -> int:
     prog = Progress(len(jobs) + (1 if peer_level else 0))
     t0 = time.perf_counter()
     result = {"cases": [], "stability": [], "peer": None}
-    crashed = 0
-    for spec in jobs:
-        label = _label(spec)
-        prog.start(label)
-        r = job.run_job(spec) if args.in_process else job.run_isolated(spec, args.timeout)
-        if "error_message" in r:
-            crashed += 1
-            log.error("%s: %s", label, r["error_message"])
-            if spec["kind"] == "case":
-                r.update(case=spec["case"], variant=job.variant_name(spec), level=spec["level"],
-                         particles=None, error=None, error_name=None, wall_s=None, status="failed",
-                         reason=r["error_message"])
-            else:
-                r.update(case=spec["entry"], ok=False, status="crashed", detail=r["error_message"])
-        if spec["kind"] == "case":
-            result["cases"].append(r)
-            msg = (f"error {r['error']:.3g}" if r.get("error") is not None
-                   else f"failed: {r.get('reason') or 'no error value'}")
-            prog.finish(f"{label}: {r.get('particles')} particles, {msg}, {r.get('wall_s') or 0:.1f} s")
-        else:
-            result["stability"].append(r)
-            prog.finish(f"{label}: {r.get('status')}")
+    crashed = sum(_run_job(spec, args, prog, result) for spec in jobs)
     if peer_level:
         from app import peer
 
@@ -167,6 +146,33 @@ def _run(args) -> int:
     if args.json:
         print(json.dumps(result))
     return 1 if crashed else 0
+
+
+def _run_job(spec: dict, args, prog, result: dict) -> int:
+    """Run one job into result["cases"] or result["stability"]; 1 when it crashed."""
+    from app.validation import job
+
+    label = _label(spec)
+    prog.start(label)
+    r = job.run_job(spec) if args.in_process else job.run_isolated(spec, args.timeout)
+    crashed = "error_message" in r
+    if crashed:
+        log.error("%s: %s", label, r["error_message"])
+        if spec["kind"] == "case":
+            r.update(case=spec["case"], variant=job.variant_name(spec), level=spec["level"],
+                     particles=None, error=None, error_name=None, wall_s=None, status="failed",
+                     reason=r["error_message"])
+        else:
+            r.update(case=spec["entry"], ok=False, status="crashed", detail=r["error_message"])
+    if spec["kind"] == "case":
+        result["cases"].append(r)
+        msg = (f"error {r['error']:.3g}" if r.get("error") is not None
+               else f"failed: {r.get('reason') or 'no error value'}")
+        prog.finish(f"{label}: {r.get('particles')} particles, {msg}, {r.get('wall_s') or 0:.1f} s")
+    else:
+        result["stability"].append(r)
+        prog.finish(f"{label}: {r.get('status')}")
+    return int(crashed)
 
 
 def _load(path: Path) -> dict:
