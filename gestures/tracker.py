@@ -59,6 +59,15 @@ def _dedupe(hands: list[HandObservation]) -> list[HandObservation]:
     return out
 
 
+def observe_frame(tracker, frame: Frame) -> list[HandObservation]:
+    """A frame's hands: the recorded ones, none without a picture, else what the tracker sees."""
+    if frame.hands is not None:
+        return frame.hands
+    if frame.image is None:
+        return []
+    return tracker.observe_image(frame.image, frame.t)
+
+
 class HandTracker:
     """tracker.observe(frame) -> list[HandObservation] (up to num_hands, duplicates removed).
 
@@ -110,11 +119,7 @@ class HandTracker:
                                         min_tracking_confidence=min_tracking)
 
     def observe(self, frame: Frame) -> list[HandObservation]:
-        if frame.hands is not None:
-            return frame.hands
-        if frame.image is None:
-            return []
-        return self.observe_image(frame.image, frame.t)
+        return observe_frame(self, frame)
 
     def observe_image(self, bgr: np.ndarray, t: float) -> list[HandObservation]:
         """Tracks hands in one BGR image taken at time t (seconds)."""

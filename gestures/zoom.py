@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from gestures.tracker import HandTracker
+from gestures.tracker import HandTracker, observe_frame
 from gestures.types import Frame, HandObservation
 
 
@@ -76,11 +76,7 @@ class ZoomTracker:
         self.stats = {"main": 0, "scan": 0, "follow": 0}
 
     def observe(self, frame: Frame) -> list[HandObservation]:
-        if frame.hands is not None:
-            return frame.hands
-        if frame.image is None:
-            return []
-        return self.observe_image(frame.image, frame.t)
+        return observe_frame(self, frame)
 
     def observe_image(self, bgr: np.ndarray, t: float) -> list[HandObservation]:
         self._n += 1
