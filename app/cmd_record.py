@@ -73,11 +73,8 @@ class _VideoOut:
         self.tmp.unlink(missing_ok=True)
 
 
-def _run(args) -> int:
-    from gestures.interaction import Interaction
-    from gestures.recording import RecordingWriter
-    from gestures.sources import open_source
-
+def _outputs(args):
+    """The checked recording and video paths."""
     if args.frames is not None and args.frames <= 0:
         raise UserError("--frames must be a positive number")
     out = _check_out(args.out, (".jsonl",), args.force, "recording")
@@ -86,6 +83,40 @@ def _run(args) -> int:
         raise UserError("--video and --out must be different files")
     if args.source.lower().endswith(".jsonl"):
         raise UserError("record needs a camera or a video as --source, not a recording")
+    return out, video
+
+
+def _record_frames(src, tracker, writer, vout, frames: int | None) -> tuple[int, int]:
+    """Track, write and log gestures frame by frame; (frames written, frames with a hand)."""
+    from gestures.interaction import Interaction
+
+    inter = Interaction()
+    n = seen = 0
+    try:
+        for fr in src:
+            if frames is not None and n >= frames:
+                break
+            hands = tracker.observe(fr)
+            writer.write(fr.index, fr.t, hands)
+            if vout is not None:
+                vout.write(fr.image)
+            o = inter.update(fr.t, hands, frame=fr.index)
+            for ev in o.events:
+                log.info("t=%.2f frame %d: %s -> %s", ev.t, fr.index, ev.gesture, o.state)
+            n += 1
+            seen += bool(hands)
+    except KeyboardInterrupt:
+        if not src.is_live:
+            raise
+        log.info("stopped by Ctrl-C")
+    return n, seen
+
+
+def _run(args) -> int:
+    from gestures.recording import RecordingWriter
+    from gestures.sources import open_source
+
+    out, video = _outputs(args)
     try:
         src = open_source(args.source)
     except (ValueError, OSError) as e:
@@ -101,25 +132,7 @@ def _run(args) -> int:
         writer = RecordingWriter(out, fps=src.fps, image_size=src.size, source=args.source, force=args.force,
                                  tracker=f"mediapipe {tracker.api}")
         vout = _VideoOut(video, src.fps, src.size) if video else None
-        inter = Interaction()
-        n = seen = 0
-        try:
-            for fr in src:
-                if args.frames is not None and n >= args.frames:
-                    break
-                hands = tracker.observe(fr)
-                writer.write(fr.index, fr.t, hands)
-                if vout is not None:
-                    vout.write(fr.image)
-                o = inter.update(fr.t, hands, frame=fr.index)
-                for ev in o.events:
-                    log.info("t=%.2f frame %d: %s -> %s", ev.t, fr.index, ev.gesture, o.state)
-                n += 1
-                seen += bool(hands)
-        except KeyboardInterrupt:
-            if not src.is_live:
-                raise
-            log.info("stopped by Ctrl-C")
+        n, seen = _record_frames(src, tracker, writer, vout, args.frames)
         if n == 0:
             raise UserError(f"{args.source}: no frames recorded")
         writer.close()
