@@ -194,6 +194,10 @@ class Walls:
     @ti.func
     def near(self, xw) -> ti.i32:
         uvw, _ax = self._frame(xw)
+        return self._in_reach(uvw)
+
+    @ti.func
+    def _in_reach(self, uvw) -> ti.i32:
         hit = 0
         for a in ti.static(range(3)):
             if ti.static(self.kind == "box" or a < 2):
@@ -205,8 +209,8 @@ class Walls:
     def share(self, xw) -> ti.f32:
         """Density share S(x), scaled (0 away from the walls)."""
         s = 0.0
-        if self.near(xw):
-            uvw, _ax = self._frame(xw)
+        uvw, _ax = self._frame(xw)
+        if self._in_reach(uvw):
             s = self.share_scale * self._lookup(uvw, 0)
         return s
 
@@ -214,8 +218,8 @@ class Walls:
     def gradient(self, xw):
         """G(x) = int_solid grad W: the walls' part of the colour gradient (1/m), world frame."""
         g = vec3(0.0)
-        if self.near(xw):
-            uvw, ax = self._frame(xw)
+        uvw, ax = self._frame(xw)
+        if self._in_reach(uvw):
             g = ax @ vec3(self._lookup(uvw, 1), self._lookup(uvw, 2), self._lookup(uvw, 3))
         return g
 
@@ -226,8 +230,8 @@ class Walls:
         and rho_b = rho_i:
             a = -(rho0 / rho_i^2) ((p_i + pw) G + rho_i M^T (g - a_wall))."""
         a = vec3(0.0)
-        if self.near(xw):
-            uvw, ax = self._frame(xw)
+        uvw, ax = self._frame(xw)
+        if self._in_reach(uvw):
             g = vec3(self._lookup(uvw, 1), self._lookup(uvw, 2), self._lookup(uvw, 3))
             q = ax.transpose() @ (gravity - self.c_acc[None])  # in the table's axes
             mq = vec3(0.0)
@@ -249,8 +253,8 @@ class Walls:
         velocity relative to the wall mirrored): it damps the first layer's oscillation against
         the wall, which the full mirrored pressure drives, and is zero at rest."""
         a = vec3(0.0)
-        if self.near(xw):
-            uvw, ax = self._frame(xw)
+        uvw, ax = self._frame(xw)
+        if self._in_reach(uvw):
             g = ax @ vec3(self._lookup(uvw, 1), self._lookup(uvw, 2), self._lookup(uvw, 3))
             gl = g.norm()
             d = ti.max(ti.min(uvw[0], ti.min(uvw[1], uvw[2])) * self.h, 0.05 * self.h)
