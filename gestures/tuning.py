@@ -47,6 +47,12 @@ class Look:
     scene_scale: float = 1.0  # the background (signers) shrunk by this: farther away
 
 
+# Seeds of the report: thresholds are set on TUNING_SEEDS only; HELDOUT_SEEDS are scored once they
+# are fixed (an 18-clip seed holds 12 labelled clips: 4-5 waves and 4-5 pushes of each kind).
+TUNING_SEEDS = (1, 2, 3, 4)
+HELDOUT_SEEDS = (5, 6)
+CLIPS_PER_SEED = 18
+
 SETS: dict[str, Look] = {
     "near": Look(palm=(40, 177)),
     "far": Look(palm=(20, 80), size=(1280, 720), scene_scale=0.6),

@@ -293,3 +293,55 @@ def format_table(rep: dict, details: bool = False) -> str:
                     lines.append(f"  {s}: {c.name}: hand {c.frames_with_hand}/{c.frames}, "
                                  f"events {ev}, expected {exp}")
     return "\n".join(lines)
+
+
+def parse_seeds(text: str) -> list[int]:
+    """'tuning', 'heldout' or a comma-separated list of seeds."""
+    named = {"tuning": tuning.TUNING_SEEDS, "heldout": tuning.HELDOUT_SEEDS}
+    if text in named:
+        return list(named[text])
+    try:
+        seeds = [int(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        seeds = []
+    if not seeds:
+        raise ValueError(f"--seeds: expected 'tuning', 'heldout' or seeds like 1,2, got {text!r}")
+    return seeds
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m gestures.tuning_eval [--seeds tuning|heldout|1,2] [--clips 18] [--sets near,far,dim]`:
+    the per-set table over several seeds (the app's `gestures --report` takes one seed)."""
+    import argparse
+    import sys
+
+    from gestures.evaluate import media_dir
+
+    ap = argparse.ArgumentParser(prog="python -m gestures.tuning_eval")
+    ap.add_argument("--seeds", default="tuning", help="tuning | heldout | comma-separated seeds")
+    ap.add_argument("--clips", type=int, default=tuning.CLIPS_PER_SEED, help="clips per set and seed")
+    ap.add_argument("--sets", default="near,far,dim")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--no-signers", action="store_true")
+    ap.add_argument("--details", action="store_true", help="list every clip that went wrong")
+    args = ap.parse_args(argv)
+    media = media_dir()
+    sets = [s.strip() for s in args.sets.split(",") if s.strip()]
+    try:
+        seeds = parse_seeds(args.seeds)
+        bad = [s for s in sets if s not in tuning.SETS]
+        if bad or not sets or args.clips <= 0 or media is None:
+            raise ValueError(f"unknown set {bad}" if bad or not sets else
+                             "--clips must be positive" if args.clips <= 0 else "shared media not found")
+    except ValueError as e:
+        print(f"waterdrop: error: {e}", file=sys.stderr)
+        return 2
+    tracked = track_sets(sets, seeds, args.clips, media, signers=not args.no_signers,
+                         workers=max(args.workers, 1))
+    print(f"seeds {','.join(map(str, seeds))}, tracker plain, {args.clips} clips per set and seed")
+    print(format_table(report(tracked), details=args.details))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -94,3 +94,14 @@ def test_scores_a_tracked_clip_from_its_landmarks(tmp_path, monkeypatch):
     assert row["tracker_ms"]["max"] == 20.0
     table = tuning_eval.format_table(rep)
     assert "| near | 1 |" in table and "1 in 0.1 min" in table
+
+
+def test_report_seeds_keep_tuning_and_heldout_apart(capsys):
+    assert tuning_eval.parse_seeds("tuning") == list(tuning.TUNING_SEEDS)
+    assert tuning_eval.parse_seeds("heldout") == list(tuning.HELDOUT_SEEDS)
+    assert not set(tuning.TUNING_SEEDS) & set(tuning.HELDOUT_SEEDS)
+    assert tuning_eval.parse_seeds("7,8") == [7, 8]
+    with pytest.raises(ValueError, match="--seeds"):
+        tuning_eval.parse_seeds("seven")
+    assert tuning_eval.main(["--seeds", "x"]) == 2
+    assert capsys.readouterr().err.startswith("waterdrop: error: --seeds")
