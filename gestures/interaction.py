@@ -95,7 +95,8 @@ class Interaction:
     """Follows one visitor's hand, classifies its gestures and drives the state machine.
 
     Follows the hand that engaged while it is visible; otherwise the largest (nearest) hand, an
-    open one before a closed one.
+    open one before a closed one. An open followed hand lost for a moment (<= max_gap_s) while
+    sweeping sideways is waited for unless another hand scores 1.25x more.
     Call update() once per frame with the frame's time and all observed hands.
     """
 
@@ -110,6 +111,7 @@ class Interaction:
         self.classifier.reset()
         self._followed: HandObservation | None = None
         self._last_seen: float | None = None
+        self._sweep = 0.0  # the followed hand's sideways speed at its last sighting (palm widths / s)
         self._released_at: float | None = None
         self._target: np.ndarray | None = None
         self._raw_prev: tuple[float, np.ndarray] | None = None
@@ -119,15 +121,28 @@ class Interaction:
         if not hands:
             return None
         prev = self._followed
+        best = max(hands, key=self._score)
         if prev is not None:
             pc = prev.palm_center_px
             near = min(hands, key=lambda h: float(np.linalg.norm(h.palm_center_px - pc)))
             if np.linalg.norm(near.palm_center_px - pc) <= self._reach() * prev.palm_width:
                 if self.state == ENGAGED:
                     return near  # the engaged hand keeps control while visible
-                best = max(hands, key=self._score)
                 return near if best is near or self._score(near) >= 0.8 * self._score(best) else best
-        return max(hands, key=self._score)
+            if self._waiting(prev) and self._score(best) < 1.25 * self._score(prev):
+                return None  # the followed hand is out of sight for a moment: wait for it
+        return best
+
+    def _waiting(self, prev: HandObservation) -> bool:
+        """An open followed hand lost for less than max_gap_s while sweeping sideways is waited
+        for rather than replaced by another one: a fast wave blurred in dim light drops out for a
+        few frames, and a bystander's hand taking over would restart the wave's history. (A hand
+        lost while slow has more likely gone: the next one is taken at once.)"""
+        if self._last_seen is None or self._last_t is None or not prev.is_open:
+            return False
+        if self._sweep < self.cfg.hold_sweep_speed:
+            return False
+        return self._last_t - self._last_seen <= self.cfg.max_gap_s
 
     @staticmethod
     def _score(h: HandObservation) -> float:
@@ -145,6 +160,10 @@ class Interaction:
         if hand is not None:
             if self._followed is not None and hand is not self._near(hand):
                 self.classifier.reset()  # a different hand: its history starts now
+                self._sweep = 0.0
+            elif self._followed is not None and t > self._last_seen:
+                dx = abs(float(hand.palm_center_px[0] - self._followed.palm_center_px[0]))
+                self._sweep = dx / (max(hand.palm_width, 1e-6) * (t - self._last_seen))
             self._followed = hand
             self._last_seen = t
             for g in self.classifier.update(t, hand):

@@ -132,3 +132,26 @@ def test_fast_hand_found_again_after_a_short_loss_is_the_same_hand():
     gaps = tuple((0.35 + 0.4 * k, 0.55 + 0.4 * k) for k in range(4))
     _, outs = run(trajectory(wave_fn(2.5, 1.5, pw=60), 2.0, gaps=gaps))
     assert [e.gesture for _, o in outs for e in o.events] == ["wave"]
+
+
+def _with_fist(traj, cx=150.0, pw=45.0):
+    return [(t, hs + [hand(cx, 420, pw, open_=False)]) for t, hs in traj]
+
+
+def test_blurred_wave_is_waited_for_while_a_bystanders_fist_is_in_view():
+    # a 2 Hz wave lost in the middle of every swing (blur) while a fist stays in view: the fist
+    # must not take over in the gaps (each switch would restart the wave's history)
+    gaps = tuple((0.3 + 0.25 * k + 0.06, 0.3 + 0.25 * k + 0.19) for k in range(10))
+    _, outs = run(_with_fist(trajectory(wave_fn(2.0, 1.2, pw=40, start=0.3), 3.0, gaps=gaps)))
+    assert [e.gesture for _, o in outs for e in o.events] == ["wave"]
+    gap_frames = [o for t, o in outs if any(a + 0.02 < t < b for a, b in gaps)]
+    assert gap_frames and all(o.hand is None for o in gap_frames)
+
+
+def test_a_hand_that_left_slowly_is_replaced_at_once():
+    def fn(t):
+        return hand(400, 240, 60) if t < 1.0 else None
+
+    outs = run(_with_fist(trajectory(fn, 1.5)))[1]
+    after = [o for t, o in outs if t > 1.01]
+    assert after and all(o.hand is not None and not o.hand.is_open for o in after)
