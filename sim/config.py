@@ -16,7 +16,7 @@ from sim.errors import ConfigError
 PRESSURE_FORMS = ("accurate", "general")
 EOS_KINDS = ("linear", "tait")
 CONTAINER_KINDS = ("glass", "box", "none")
-SURFACE_TENSION_MODELS = ("mean_curvature", "paper")
+SURFACE_TENSION_MODELS = ("csf", "mean_curvature", "paper")
 SOLVERS = ("wcsph", "dfsph")
 
 

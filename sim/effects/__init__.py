@@ -18,11 +18,13 @@ from __future__ import annotations
 from sim.config import PhysicsConfig
 from sim.effects.artificial_viscosity import ArtificialViscosity
 from sim.effects.external_force import ExternalForce
+from sim.effects.surface_tension_csf import CsfSurfaceTension
 from sim.effects.surface_tension_curvature import CurvatureSurfaceTension
 from sim.effects.viscosity import Viscosity
 from sim.effects.xsph import XSPH
 
-SURFACE_TENSION = {"mean_curvature": CurvatureSurfaceTension, "paper": CurvatureSurfaceTension}
+SURFACE_TENSION = {"csf": CsfSurfaceTension, "mean_curvature": CurvatureSurfaceTension,
+                   "paper": CurvatureSurfaceTension}
 
 # (unit, used by a scene when); the order is the order of their passes
 REGISTRY = [

@@ -1,0 +1,207 @@
+"""Surface tension as the Young-Laplace jump, through the pressure's own free-surface operator.
+
+The continuum surface force of Brackbill, Kothe & Zemach (1992, "A continuum method for modeling
+surface tension", J. Comput. Phys. 100), f = sigma kappa n delta_s, with two discrete choices:
+
+- kappa, the interface's mean curvature, is the divergence of the unit normal taken in the
+  tangent plane: n_i = grad rho_i / |grad rho_i| on the surface particles (|grad rho| above
+  `surface_threshold` rho0 / h), and the 2x2 tangential gradient of n fitted by weighted least
+  squares over the surface neighbours, kappa_i = -tr(grad_t n). The surface band is a sheet, so
+  the isotropic SPH divergence (which assumes neighbours all around) reads 3/2 too large there;
+  the fit does not. kappa is then Shepard-averaged over the surface neighbours (Morris 2000
+  smooths it the same way).
+- delta_s n is the vector D_i that the symmetric pressure sum leaves at a free surface when the
+  pressure is uniform, -sum_j m_j (P / rho_i^2 + P / rho_j^2) grad W_ij (+ the walls' mirror) =
+  -P D_i. The force a_i = sigma kappa_i D_i is then exactly balanced by a pressure
+  p = sigma kappa inside: the Laplace jump, whatever the surface's disorder and the kernel's
+  truncation (a normalisation of |grad c| by a lattice constant holds only for the lattice).
+  At a wall the mirror fills the kernel, D is about 0, and the wall gets no surface force.
+
+The force is not pairwise: its total and torque are removed in proportion to |D| (rigid
+correction), so linear and angular momentum are kept to round-off.
+"""
+
+import math
+
+import taichi as ti
+
+from sim.config import PhysicsConfig
+from sim.effects.rigid_correction import RigidCorrection
+from sim.kernels import Coefficients, poly6_grad
+
+vec3 = ti.math.vec3
+
+
+@ti.data_oriented
+class CsfSurfaceTension:
+    limit_name = "capillary"  # in stats()["dt_limit"]
+    phase = "surface_tension"
+
+    def __init__(self, cfg: PhysicsConfig, particles, walls):
+        self.P = particles
+        self.W = walls
+        self.c_grad = Coefficients(cfg.h).poly6_grad
+        self.sigma = cfg.surface_tension
+        self.threshold = cfg.surface_threshold * cfg.rest_density / cfg.h
+        self.accurate = cfg.pressure == "accurate" or cfg.solver == "dfsph"
+        cap = particles.capacity
+        self.grad_rho = ti.Vector.field(3, ti.f32, shape=cap)
+        self.grad_bar = ti.Vector.field(3, ti.f32, shape=cap)  # grad rho after one smoothing pass
+        self.normal = ti.Vector.field(3, ti.f32, shape=cap)  # inward unit normal; 0 off the surface
+        co = Coefficients(cfg.h)
+        self.w0_inv = 1.0 / (co.poly6 * cfg.h**6)
+        self.delta = ti.Vector.field(3, ti.f32, shape=cap)  # D_i: the pressure sum's free-surface term
+        self.kappa = ti.field(ti.f32, shape=cap)
+        self.kappa_bar = ti.field(ti.f32, shape=cap)
+        self.fix = RigidCorrection(particles, self)
+        hs = 0.5 * cfg.h
+        self.limit = 0.25 * math.sqrt(cfg.rest_density * hs**3 / (2 * math.pi * cfg.surface_tension))
+
+    def dt_limit(self) -> float:
+        return self.limit
+
+    @ti.func
+    def prepare(self, n, dt):
+        self._normals(n)
+        self._curvature(n)
+        self._smooth(n)
+        self.fix.compute(n)
+
+    @ti.func
+    def _normals(self, n):
+        """grad rho (poly6, the surface flag and normal) and D (the pressure kernel, walls included)."""
+        P = self.P
+        ti.loop_config(serialize=P.serial_heavy)
+        for i in range(n):
+            xi = P.x[i]
+            ri = P.rho[i]
+            g = vec3(0.0)
+            dsum = vec3(0.0)
+            for k in range(P.grid.nnbr[i]):
+                j = P.grid.nbr[i, k]
+                d = xi - P.x[j]
+                g += P.mass * poly6_grad(d, d.dot(d), P.h2, self.c_grad)
+                rj = P.rho[j]
+                if ti.static(self.accurate):
+                    dsum += P.mass * (1.0 / (ri * ri) + 1.0 / (rj * rj)) * P.grad_w(d)
+                else:
+                    dsum += P.mass / (ri * rj) * P.grad_w(d)
+            if ti.static(self.W.active):
+                c = 2.0 if ti.static(self.accurate) else 1.0
+                dsum += (c * P.rho0 / (ri * ri)) * self.W.gradient(xi)
+            self.grad_rho[i] = g
+            self.delta[i] = dsum
+        self._smooth_vectors(n, self.grad_rho, self.grad_bar)
+        self._smooth_vectors(n, self.grad_bar, self.normal)
+        ti.loop_config(serialize=P.serial_light)
+        for i in range(n):
+            nrm = vec3(0.0)
+            if self.grad_rho[i].norm() > self.threshold:
+                nrm = self.normal[i].normalized()
+            self.normal[i] = nrm
+
+    @ti.func
+    def _smooth_vectors(self, n, src: ti.template(), dst: ti.template()):
+        """dst_i = sum_j W_ij src_j / W(0), self included: one smoothing pass of the normals. Two
+        passes halve the curvature's spread on a settled surface, and its bias: a particle's own
+        share of its neighbours' gradients tilts their normals toward it, read as curvature."""
+        P = self.P
+        ti.loop_config(serialize=P.serial_heavy)
+        for i in range(n):
+            xi = P.x[i]
+            g = src[i]
+            for k in range(P.grid.nnbr[i]):
+                j = P.grid.nbr[i, k]
+                g += P.w(xi - P.x[j]) * self.w0_inv * src[j]
+            dst[i] = g
+
+    @ti.func
+    def _curvature(self, n):
+        """kappa_i = -tr(grad_t n): the normals' 2x2 tangential gradient, by weighted least squares
+        with an intercept. Each neighbour's normal leaves out i's own share of its gradient: that
+        share always tilts j's normal toward i, which a disordered surface does not cancel, and
+        reads as a curvature of order 1/h (3x 2/R on a settled drop of R = 7.5 spacings)."""
+        P = self.P
+        ti.loop_config(serialize=P.serial_heavy)
+        for i in range(n):
+            ni = self.normal[i]
+            kap = 0.0
+            if ni.norm_sqr() > 0.0:
+                e1, e2 = _tangents(ni)
+                xi = P.x[i]
+                sw = 0.0
+                su = ti.math.vec2(0.0)
+                sn = ti.math.vec2(0.0)
+                b = ti.math.mat2(0.0)
+                a = ti.math.mat2(0.0)
+                for k in range(P.grid.nnbr[i]):
+                    j = P.grid.nbr[i, k]
+                    if self.normal[j].norm_sqr() > 0.0:
+                        d = P.x[j] - xi
+                        nj = self.normal[j]
+                        w = P.w(d)
+                        u = ti.math.vec2(d.dot(e1), d.dot(e2))
+                        du = ti.math.vec2(nj.dot(e1), nj.dot(e2))
+                        sw += w
+                        su += w * u
+                        sn += w * du
+                        b += w * u.outer_product(u)
+                        a += w * du.outer_product(u)
+                if sw > 0.0:
+                    b -= su.outer_product(su) / sw
+                    a -= sn.outer_product(su) / sw
+                tr = b[0, 0] + b[1, 1]
+                # a neighbourhood spread along one line only has no 2-D gradient
+                if tr > 0.0 and b.determinant() > 0.05 * tr * tr:
+                    g = a @ b.inverse()
+                    kap = -(g[0, 0] + g[1, 1])
+            self.kappa[i] = kap
+
+    @ti.func
+    def _smooth(self, n):
+        """kappa_bar: the Shepard average of kappa over the surface neighbours (self included)."""
+        P = self.P
+        ti.loop_config(serialize=P.serial_heavy)
+        for i in range(n):
+            kb = 0.0
+            if self.normal[i].norm_sqr() > 0.0:
+                w0 = P.self_density / P.mass
+                num = w0 * self.kappa[i]
+                den = w0
+                xi = P.x[i]
+                for k in range(P.grid.nnbr[i]):
+                    j = P.grid.nbr[i, k]
+                    if self.normal[j].norm_sqr() > 0.0:
+                        w = P.w(xi - P.x[j])
+                        num += w * self.kappa[j]
+                        den += w
+                kb = num / den
+            self.kappa_bar[i] = kb
+
+    @ti.func
+    def _raw(self, i):
+        # along the normal only: D's tangential part is noise of the surface's disorder, and
+        # pulled along it, surface particles would clump onto their nearest neighbours
+        nrm = self.normal[i]
+        return self.sigma * self.kappa_bar[i] * self.delta[i].dot(nrm) * nrm
+
+    @ti.func
+    def _weight(self, i) -> ti.f32:
+        w = 0.0
+        if self.normal[i].norm_sqr() > 0.0:
+            w = abs(self.delta[i].dot(self.normal[i]))
+        return w
+
+    @ti.func
+    def particle(self, i):
+        return self._raw(i) - self.fix.of(i)
+
+
+@ti.func
+def _tangents(nrm):
+    """Two unit vectors spanning the plane normal to the unit vector nrm."""
+    helper = vec3(1.0, 0.0, 0.0)
+    if abs(nrm[0]) > 0.9:
+        helper = vec3(0.0, 1.0, 0.0)
+    e1 = nrm.cross(helper).normalized()
+    return e1, nrm.cross(e1)
