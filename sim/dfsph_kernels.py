@@ -13,24 +13,36 @@ G_i the walls' part of sum_j V_j grad W_ij (sim/walls.py): a wall moving into th
 the density change as a particle moving into it does, so a dragged glass pushes the water
 without compressing it. The walls take no reaction (they follow the hand).
 
-One Jacobi step updates every k_i by alpha_i s_i / dt^2, where
+One Jacobi step updates every k_i by omega alpha_i s_i / dt^2, where
     alpha_i = 1 / ( |sum_j m grad W_ij + rho0 G_i|^2 + sum_j |m grad W_ij|^2 )
-is the inverse of the residual's own dependence on k_i (the DFSPH factor), then projects k_i
-onto k_i >= 0 (a fluid pulls on nothing: free surfaces stay free). 0.8 of the last step's k
-warm starts the next (measured on a settled column: the full value overshoots and keeps the
-water moving, half of it takes twice the iterations). The error is the mean (and the peak: a
-mean alone lets a small scene's floor layer fall while the bulk is exact) of the
-complementarity residual over rho0 (|s_i| where k_i > 0, a warm start that pushes too hard
-counts; max(s_i, 0) where k_i = 0), summed in blocks and returned by the kernel, so an
-iteration is one launch and one small read. Jacobi with the full step (relaxation 1)
-diverges with the spiky gradient here (a high-frequency mode grows); 0.5 converges on every
-scene tried.
+is the inverse of the residual's own dependence on k_i (the DFSPH factor; Bender & Koschier's
+alpha_i / rho_i, the walls' share of sum_j m grad W_ij included, as in SPlisHSPlasH's volume
+maps), then projects k_i onto k_i >= 0 (a fluid pulls on nothing: free surfaces stay free).
+The relaxation omega is 0.8 where the step raises k_i (s_i > 0: still compressed) and 0.4 where
+it lowers it (pushed too far). A single omega of 0.6-1 diverges here (a mode alternating in sign
+between neighbours grows: IISPH's Jacobi needs 0.5 for the same reason; SPlisHSPlasH's DFSPH only
+ever raises k, which converges at 1 but leaves every overshoot in place, e.g. a lone particle
+bounces on the floor). Damping the retreat more than the advance keeps that mode down; against
+a single 0.5, at 10k particles, the dam-break block takes 3.3 iterations a substep instead of
+4.8 and the dragged glass 11.9 instead of 17.5 (a settled column 41 a frame instead of 65), at
+lower peak density errors. 0.8 of the last step's k warm starts the next (0.9 or the full value
+overshoot: a settled column keeps moving, at a third more pressure on the floor).
+The warm start's velocity change is summed in the factor pass, which visits the neighbours
+anyway, so a solve's start is one residual loop. The error is the mean (and the peak: a mean
+alone lets a small scene's floor layer fall while the bulk is exact) of the complementarity
+residual over rho0 (|s_i| where k_i > 0, a warm start that pushes too hard counts; max(s_i, 0)
+where k_i = 0), summed in blocks and returned by the kernel, so an iteration is one launch and
+one small read.
 """
 
 import taichi as ti
 
 vec3 = ti.math.vec3
 BLOCK = 256
+# the Jacobi relaxation where k rises and where it falls, the warm start's share (see above)
+RELAX_UP = 0.8
+RELAX_DOWN = 0.4
+WARM = 0.8
 
 
 @ti.data_oriented
@@ -48,12 +60,11 @@ class Solve:
 
 @ti.data_oriented
 class Projection:
-    def __init__(self, particles, walls, motion, relaxation: float = 0.5):
+    def __init__(self, particles, walls, motion):
         P = particles
         self.P = P
         self.W = walls
         self.motion = motion
-        self.omega = relaxation
         cap = P.capacity
         self.alpha = ti.field(ti.f32, shape=cap)
         self.wall_g = ti.Vector.field(3, ti.f32, shape=cap)  # rho0 G_i
@@ -61,8 +72,12 @@ class Projection:
         # m grad W_ij per neighbour, once a step: each iteration reads it in list order instead
         # of gathering x_j and evaluating the kernel again (two neighbour loops an iteration)
         self.mgw = ti.Vector.field(3, ti.f32, shape=(cap, P.grid.max_nb))
-        self.density = Solve(P, 0.8)
-        self.divergence = Solve(P, 0.8)
+        self.density = Solve(P, WARM)
+        self.divergence = Solve(P, WARM)
+        # each solve's warm start as an acceleration, summed in the factor pass (which visits the
+        # neighbours anyway), so a solve's start needs no neighbour loop of its own
+        self.density.warm_a = ti.Vector.field(3, ti.f32, shape=cap)
+        self.divergence.warm_a = ti.Vector.field(3, ti.f32, shape=cap)
         self.blocks = (cap + BLOCK - 1) // BLOCK
         self.block_err = ti.Vector.field(2, ti.f32, shape=self.blocks)  # sum, max
         self.err = ti.Vector.field(2, ti.f32, shape=())  # mean, peak (fractions of rho0)
@@ -75,35 +90,77 @@ class Projection:
     @ti.func
     def factor(self, n, dt):
         """Neighbour lists, the density (as Particles.density: self term, neighbours, the walls'
-        share) and the DFSPH factor, in one pass over the neighbours."""
+        share), the DFSPH factor and the warm starts' accelerations, in one pass."""
         P = self.P
         P.grid.overflow[None] = 0
         ti.loop_config(serialize=P.serial_heavy)
         for i in range(n):
-            P.grid.collect(i, P.x)
             xi = P.x[i]
-            r = P.self_density
-            gsum = vec3(0.0)
-            g2 = 0.0
-            for k in range(P.grid.nnbr[i]):
-                d = xi - P.x[P.grid.nbr[i, k]]
-                r += P.mass * P.w(d)
-                g = P.mass * P.grad_w(d)
-                self.mgw[i, k] = g
-                gsum += g
-                g2 += g.dot(g)
+            r, gsum, g2, an, av = self._neighbours(i)
+            kn = self.density.warm * ti.max(self.density.k[i], 0.0)
+            kv = self.divergence.warm * ti.max(self.divergence.k[i], 0.0)
             if ti.static(self.W.active):
                 r += P.rho0 * self.W.share(xi)
                 wg = P.rho0 * self.W.gradient(xi)
                 self.wall_g[i] = wg
                 self.wall_v[i] = self.W.velocity_at(xi)
                 gsum += wg
+                an += kn * wg
+                av += kv * wg
+            self.density.warm_a[i] = an
+            self.divergence.warm_a[i] = av
             P.rho[i] = r
             den = gsum.dot(gsum) + g2
             a = 0.0
             if den > self.denominator_floor:
                 a = 1.0 / den
             self.alpha[i] = a
+
+    @ti.func
+    def _neighbours(self, i):
+        """The neighbour list of sorted particle i (as NeighbourGrid.collect) with the sums over
+        it, taken as each neighbour is found (no second pass over x_j): density, sum m grad W,
+        sum |m grad W|^2, and both warm starts' sum_j (k_i + k_j) m grad W_ij."""
+        P = self.P
+        G = P.grid
+        dn, dv = self.density, self.divergence
+        h2 = G.h * G.h
+        xi = P.x[i]
+        lo = G.cell_coord(xi - G.h)
+        hi = G.cell_coord(xi + G.h)
+        org = G.origin[None]
+        dims = G.dims[None]
+        kn = dn.warm * ti.max(dn.k[i], 0.0)  # the warm starts, as _warm will set them
+        kv = dv.warm * ti.max(dv.k[i], 0.0)
+        r = P.self_density
+        gsum, an, av = vec3(0.0), vec3(0.0), vec3(0.0)
+        g2 = 0.0
+        k, lost = 0, 0
+        for cz in range(lo[2], hi[2] + 1):
+            gz = G.gap(xi[2] - org[2], cz)
+            for cy in range(lo[1], hi[1] + 1):
+                gy = G.gap(xi[1] - org[1], cy)
+                if gy * gy + gz * gz < h2:
+                    row = (cz * dims[1] + cy) * dims[0]
+                    for j in range(G.start[row + lo[0]], G.start[row + hi[0] + 1]):
+                        d = xi - P.x[j]
+                        if d.dot(d) < h2 and j != i:
+                            if k < G.max_nb:
+                                G.nbr[i, k] = j
+                                r += P.mass * P.w(d)
+                                g = P.mass * P.grad_w(d)
+                                self.mgw[i, k] = g
+                                gsum += g
+                                g2 += g.dot(g)
+                                an += (kn + dn.warm * ti.max(dn.k[j], 0.0)) * g
+                                av += (kv + dv.warm * ti.max(dv.k[j], 0.0)) * g
+                                k += 1
+                            else:
+                                lost += 1
+        G.nnbr[i] = k
+        if lost > 0:
+            ti.atomic_add(G.overflow[None], lost)
+        return r, gsum, g2, an, av
 
     @ti.func
     def reset(self, n, dt):
@@ -124,12 +181,14 @@ class Projection:
     # --- the iteration's loops ---------------------------------------------------------------------
 
     @ti.func
-    def _warm(self, sv: ti.template(), n):
-        ti.loop_config(serialize=self.P.serial_light)
+    def _warm(self, sv: ti.template(), n, dt, density: ti.template()):
+        """The warm start: k scaled, its velocity change from the factor pass's sum."""
+        P = self.P
+        # the walls' collision makes it a heavy loop
+        ti.loop_config(serialize=ti.static(P.serial_heavy if density and self.W.active else P.serial_light))
         for i in range(n):
-            k = sv.warm * ti.max(sv.k[i], 0.0)
-            sv.k[i] = k
-            sv.dk[i] = k
+            sv.k[i] = sv.warm * ti.max(sv.k[i], 0.0)
+            self._move(i, P.v[i] - dt * sv.warm_a[i], dt, density)
 
     @ti.func
     def _step_k(self, sv: ti.template(), n, dt):
@@ -137,7 +196,8 @@ class Projection:
         ti.loop_config(serialize=self.P.serial_light)
         for i in range(n):
             k_old = sv.k[i]
-            k = ti.max(k_old + self.omega * self.alpha[i] * sv.s[i] * inv_dt2, 0.0)
+            si = sv.s[i]
+            k = ti.max(k_old + ti.select(si > 0.0, RELAX_UP, RELAX_DOWN) * self.alpha[i] * si * inv_dt2, 0.0)
             sv.k[i] = k
             sv.dk[i] = k - k_old
 
@@ -152,14 +212,18 @@ class Projection:
                 a += (ki + sv.dk[P.grid.nbr[i, k]]) * self.mgw[i, k]
             if ti.static(self.W.active):
                 a += ki * self.wall_g[i]
-            v = P.v[i] - dt * a
-            if ti.static(self.W.active and density):
-                # the displacement the drift will make, the walls' collision included: a
-                # particle that the walls stop must not count as moving into its neighbours
-                x0 = P.x[i]
-                xc, _vc = self.W.collide(x0 + dt * v, v, self.motion.margin(i))
-                v = (xc - x0) / dt
-            P.v[i] = v  # in place: the loop reads no neighbour's velocity
+            self._move(i, P.v[i] - dt * a, dt, density)  # in place: no neighbour's v is read
+
+    @ti.func
+    def _move(self, i, v, dt, density: ti.template()):
+        P = self.P
+        if ti.static(self.W.active and density):
+            # the displacement the drift will make, the walls' collision included: a
+            # particle that the walls stop must not count as moving into its neighbours
+            x0 = P.x[i]
+            xc, _vc = self.W.collide(x0 + dt * v, v, self.motion.margin(i))
+            v = (xc - x0) / dt
+        P.v[i] = v
 
     @ti.func
     def _residual(self, sv: ti.template(), n, dt, density: ti.template()):
@@ -211,8 +275,7 @@ class Projection:
               peak_tol: ti.f32) -> ti.f32:
         """Apply the warm start, then the residual: its error over the tolerances (the mean's
         and the peak's, whichever is larger; converged at <= 1)."""
-        self._warm(sv, n)
-        self._kick(sv, n, dt, density)
+        self._warm(sv, n, dt, density)
         self._residual(sv, n, dt, density)
         self._error(n)
         return ti.max(self.err[None][0] / tol, self.err[None][1] / peak_tol)
