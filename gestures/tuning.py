@@ -48,9 +48,9 @@ class Look:
 
 
 # Seeds of the report: thresholds are set on TUNING_SEEDS only; HELDOUT_SEEDS are scored once they
-# are fixed (an 18-clip seed holds 12 labelled clips: 4-5 waves and 4-5 pushes of each kind).
+# are fixed (an 18-clip seed holds 12 labelled clips: 5-7 waves and 5-7 pushes, visits counted in both).
 TUNING_SEEDS = (1, 2, 3, 4)
-HELDOUT_SEEDS = (5, 6)
+HELDOUT_SEEDS = (5, 6, 7, 8)
 CLIPS_PER_SEED = 18
 
 SETS: dict[str, Look] = {
