@@ -117,3 +117,35 @@ def test_shaken_glass_at_10g_and_large_steps_stays_finite():
     st = f.state()
     assert np.isfinite(st.positions).all() and np.isfinite(st.pressures).all()
     assert (st.pressures >= 0).all()
+
+
+def test_the_factor_pass_lists_the_grids_neighbours_and_density():
+    # the factor pass collects its own neighbour lists (sim/dfsph_kernels.py): the same
+    # neighbours in the same order, and the same density, as NeighbourGrid.collect's
+    import taichi as ti
+
+    f = sim.build(glass(solver="dfsph"))
+    f.advance(1 / 30)
+    s, n = f.solver, f.n
+    serial, cell_sort = s.P.grid.mode()
+
+    @ti.kernel
+    def factor_pass():
+        s.P.sort(n, serial, cell_sort)
+        s.scheme.projection.factor(n, 0.0)
+
+    @ti.kernel
+    def density_pass():
+        s.P.density(n, 0.0)
+
+    def lists():
+        nn = s.P.grid.nnbr.to_numpy()[:n]
+        nb = s.P.grid.nbr.to_numpy()[:n]
+        return nn, [tuple(nb[i, : nn[i]]) for i in range(n)], s.P.rho.to_numpy()[:n]
+
+    factor_pass()
+    nn_a, nb_a, rho_a = lists()
+    density_pass()
+    nn_b, nb_b, rho_b = lists()
+    assert nn_a.mean() > 10 and (nn_a == nn_b).all() and nb_a == nb_b
+    assert np.allclose(rho_a, rho_b, rtol=1e-5)
