@@ -57,9 +57,11 @@ class PhysicsConfig:
     # |grad rho| above this * rho0 / h marks a surface particle: well above the noise of a
     # disordered bulk (0.1 flags most of a settled drop, 0.4 only its outer shell)
     surface_threshold: float = 0.4
-    # "paper": the paper's kappa = -lap rho / |grad rho|; "mean_curvature": -div(grad rho / |grad rho|),
-    # the paper's term plus the n . grad|grad rho| / |grad rho| it leaves out
-    surface_tension_model: str = "mean_curvature"
+    # "csf": the interface's curvature from the normals' tangential gradient, balanced by a Laplace
+    # pressure sigma kappa (sim/effects/surface_tension_csf.py); "paper": the paper's
+    # kappa = -lap rho / |grad rho|; "mean_curvature": -div(grad rho / |grad rho|), the paper's term
+    # plus the n . grad|grad rho| / |grad rho| it leaves out
+    surface_tension_model: str = "csf"
     solver: str = "wcsph"  # the time-step scheme (sim/schemes)
     # DFSPH (sim/schemes/dfsph.py): the solves stop at a mean density error (fraction of rho0)
     # and a mean density change per step (dt |D rho / Dt| / rho0) below these, or at the cap

@@ -2,6 +2,7 @@
 pressure, surface tension keeps linear momentum and marks only a drop's surface."""
 
 import numpy as np
+import pytest
 from sim_scenes import column, free_drop
 
 import sim
@@ -45,10 +46,14 @@ def _drifts(model: str) -> tuple[float, float]:
             float(np.linalg.norm(l1 - l0) / np.linalg.norm(l0)))
 
 
-def test_surface_tension_keeps_momentum():
-    # the default model removes its force's total and torque; the paper's force drifts
-    lin, ang = _drifts("mean_curvature")
+@pytest.mark.parametrize("model", ["csf", "mean_curvature"])
+def test_surface_tension_keeps_momentum(model):
+    # both remove their force's total and torque (sim/effects/rigid_correction.py)
+    lin, ang = _drifts(model)
     assert lin < 1e-4 and ang < 1e-3
+
+
+def test_the_papers_surface_tension_drifts_momentum():
     assert max(_drifts("paper")) > 1e-3
 
 

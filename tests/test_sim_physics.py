@@ -150,7 +150,7 @@ def test_same_inputs_give_bit_identical_results(solver):
 
 
 @SOLVERS
-@pytest.mark.parametrize("model", ["mean_curvature", "paper"])
+@pytest.mark.parametrize("model", ["csf", "paper"])
 def test_surface_tension_pulls_a_cube_towards_a_sphere(model, solver):
     scene = free_drop(surface_tension=1.0, viscosity=3.0, clamp_negative_pressure=True,
                       surface_tension_model=model, solver=solver)

@@ -12,7 +12,7 @@ grad|grad rho|_i = sum_j V_j (|grad rho_j| - |grad rho_i|) grad W_ij, and remove
 total and torque in proportion to |grad rho| (the force is not pairwise; both are zero only for
 an exact curvature), so linear and angular momentum are kept to round-off. Measured
 (docs/validation): the Laplace pressure is still several times 2 sigma / R, less than the
-paper's; both stay calm.
+paper's. The default model is "csf" (surface_tension_csf.py).
 """
 
 import math
@@ -20,6 +20,7 @@ import math
 import taichi as ti
 
 from sim.config import PhysicsConfig
+from sim.effects.rigid_correction import RigidCorrection
 from sim.kernels import Coefficients, poly6_grad, poly6_lap
 
 vec3 = ti.math.vec3
@@ -44,10 +45,7 @@ class CurvatureSurfaceTension:
         self.corrected = cfg.surface_tension_model == "mean_curvature"
         self.volume = particles.mass / cfg.rest_density
         self.lap = ti.field(ti.f32, shape=cap)
-        # the correction that removes the force's total and torque (`_total`)
-        self.shift = ti.Vector.field(3, ti.f32, shape=())
-        self.alpha = ti.Vector.field(3, ti.f32, shape=())
-        self.centre = ti.Vector.field(3, ti.f32, shape=())
+        self.fix = RigidCorrection(particles, self)  # removes the force's total and torque
         hs = 0.5 * cfg.h
         self.limit = 0.25 * math.sqrt(cfg.rest_density * hs**3 / (2 * math.pi * cfg.surface_tension))
 
@@ -89,7 +87,7 @@ class CurvatureSurfaceTension:
                 kb += P.mass * (ki + self.kappa[j]) / (2.0 * P.rho[j]) * P.w(xi - P.x[j])
             self.kappa_bar[i] = kb
         if ti.static(self.corrected):
-            self._total(n)
+            self.fix.compute(n)
 
     @ti.func
     def _raw(self, i):
@@ -106,39 +104,6 @@ class CurvatureSurfaceTension:
         if gl > self.threshold:
             w = gl
         return w
-
-    @ti.func
-    def _total(self, n):
-        """The force's total F and torque T (about the origin), and the correction that removes
-        both, a_i -= w_i (A + alpha x (x_i - c)), w_i = |grad rho_i| on the surface:
-        A = F / W, alpha = J^-1 (T - c x F), J = sum w_i (|d_i|^2 1 - d_i d_i^T), d_i = x_i - c."""
-        P = self.P
-        ti.loop_config(serialize=True)
-        for _ in range(1):
-            f = vec3(0.0)
-            t = vec3(0.0)
-            wsum = 0.0
-            wx = vec3(0.0)
-            for i in range(n):
-                a = self._raw(i)
-                f += a
-                t += P.x[i].cross(a)
-                w = self._weight(i)
-                wsum += w
-                wx += w * P.x[i]
-            c = vec3(0.0)
-            if wsum > 0.0:
-                c = wx / wsum
-            j = ti.math.mat3(0.0)
-            for i in range(n):
-                d = P.x[i] - c
-                j += self._weight(i) * (d.dot(d) * ti.math.eye(3) - d.outer_product(d))
-            alpha = vec3(0.0)
-            if wsum > 0.0 and abs(j.determinant()) > 1e-30:
-                alpha = j.inverse() @ (t - c.cross(f))
-            self.shift[None] = f / ti.max(wsum, 1e-30)
-            self.alpha[None] = alpha
-            self.centre[None] = c
 
     @ti.func
     def _mean_curvature(self, n):
@@ -163,6 +128,5 @@ class CurvatureSurfaceTension:
     def particle(self, i):
         a = self._raw(i)
         if ti.static(self.corrected):
-            w = self._weight(i)
-            a -= w * (self.shift[None] + self.alpha[None].cross(self.P.x[i] - self.centre[None]))
+            a -= self.fix.of(i)
         return a
