@@ -38,22 +38,27 @@ def run_for(scene: dict, sim_seconds: float, drag: bool) -> dict:
     _advance(fluid, 0, drag)  # compile every kernel of the run
     fluid.reset()
     frames = max(1, round(sim_seconds / FRAME))
-    substeps, iters, peak = 0, 0, 0.0
+    substeps, dens, div, peak = 0, 0, 0, 0.0
     t0 = time.perf_counter()
     for k in range(frames):
         _advance(fluid, k, drag)
         st = fluid.stats()
         substeps += st["substeps"]
-        iters += st.get("density_iterations", 0) + st.get("divergence_iterations", 0)
+        dens += st.get("density_iterations", 0)
+        div += st.get("divergence_iterations", 0)
         peak = max(peak, st["density_error_max"])
     wall = time.perf_counter() - t0
     out = {"particles": fluid.n, "solver": scene["physics"].get("solver", "wcsph"),
            "sim_seconds": round(frames * FRAME, 4), "wall_s": round(wall, 3),
            "sim_s_per_wall_s": round(frames * FRAME / wall, 4), "substeps": substeps,
            "ms_per_substep": round(1000 * wall / max(1, substeps), 3),
+           "dt_mean_ms": round(1000 * frames * FRAME / max(1, substeps), 3),
            "density_error_max": round(peak, 4)}
     if out["solver"] == "dfsph":
-        out["iterations_per_substep"] = round(iters / max(1, substeps), 2)
+        per = max(1, substeps)
+        out["iterations_per_substep"] = round((dens + div) / per, 2)
+        out["density_iterations_per_substep"] = round(dens / per, 2)
+        out["divergence_iterations_per_substep"] = round(div / per, 2)
     return out
 
 
