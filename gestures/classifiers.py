@@ -218,6 +218,7 @@ class GestureClassifier:
         self._last_t: float | None = None
         self.last: Sample | None = None
         self.waving = False
+        self._episode_turn = -math.inf  # the last reversal of a waving episode carried over
 
     def reset(self) -> None:
         for w in self.waves:
@@ -228,17 +229,28 @@ class GestureClassifier:
         self._last_t = None
         self.last = None
         self.waving = False
+        self._episode_turn = -math.inf
 
-    def update(self, t: float, hand: HandObservation) -> list[str]:
-        """Feed the followed hand at time t; returns the gestures recognised now."""
+    def carry_episode(self, other: GestureClassifier) -> None:
+        """Takes over `other`'s waving episode (after reset, for a hand that replaces the one
+        `other` followed): a wave that goes on while tracking hops between hands is one wave."""
+        if other.waving:
+            self.waving = True
+            self._episode_turn = max([self._episode_turn] + [wd.last_turn for wd in other.waves]
+                                     + [other._episode_turn])
+
+    def update(self, t: float, hand: HandObservation, missed: bool = False) -> list[str]:
+        """Feed the followed hand at time t; returns the gestures recognised now. `missed`: the
+        hand was not seen in at least one frame since the last call (the caller sees frames)."""
         if self._last_t is not None and t <= self._last_t:
             return []
         gap = 0.0 if self._last_t is None else t - self._last_t
         if gap > self.cfg.max_gap_s:
             self.reset()
-        elif gap > self.cfg.reacquire_gap_s:
+        elif gap > self.cfg.reacquire_gap_s or (missed and self._last_t is not None):
             # a short loss (a fast hand blurred in dim light): the wave carries on across it; the
             # push restarts its size history, as the new detection's size is not to be trusted
+            # (MediaPipe detects the hand afresh after even one lost frame, up to 25 % small)
             self.push.reacquire()
         self._last_t = t
         pw_raw = max(hand.palm_width, 1e-6)
@@ -257,7 +269,7 @@ class GestureClassifier:
         seen = [wd.update(s) for wd in self.waves]  # every detector sees every sample
         if self.waving:
             # one event per waving episode, whichever point saw it; it ends when the hand stops
-            if t - max(wd.last_turn for wd in self.waves) > self.cfg.wave_end_s:
+            if t - max([wd.last_turn for wd in self.waves] + [self._episode_turn]) > self.cfg.wave_end_s:
                 self.waving = False
                 for wd in self.waves:
                     wd.clear()

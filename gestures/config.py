@@ -61,6 +61,9 @@ class GestureConfig:
     # bridge_speed palm widths per second of a tracking gap (a fast wave goes on while it is lost).
     same_hand_dist: float = 2.0
     bridge_speed: float = 10.0
+    # ... and when its palm width changed by less than this factor (a fresh detection comes out
+    # up to ~40 % small; a bystander's hand passing close by is usually much larger or smaller).
+    same_hand_size_ratio: float = 1.7
     # An open followed hand lost while moving sideways faster than this (palm widths per second:
     # a wave blurred away) is waited for up to max_gap_s instead of following another hand.
     hold_sweep_speed: float = 3.0

@@ -112,6 +112,7 @@ class Interaction:
         self._followed: HandObservation | None = None
         self._last_seen: float | None = None
         self._sweep = 0.0  # the followed hand's sideways speed at its last sighting (palm widths / s)
+        self._missed = False  # a frame without the followed hand since it was last fed
         self._released_at: float | None = None
         self._target: np.ndarray | None = None
         self._raw_prev: tuple[float, np.ndarray] | None = None
@@ -124,10 +125,13 @@ class Interaction:
         best = max(hands, key=self._score)
         if prev is not None:
             pc = prev.palm_center_px
-            near = min(hands, key=lambda h: float(np.linalg.norm(h.palm_center_px - pc)))
-            if np.linalg.norm(near.palm_center_px - pc) <= self._reach() * prev.palm_width:
+            same = [h for h in hands if self._near(h) is h]
+            near = min(same, key=lambda h: float(np.linalg.norm(h.palm_center_px - pc))) if same else None
+            if near is not None:
                 if self.state == ENGAGED:
                     return near  # the engaged hand keeps control while visible
+                if near.is_open and not best.is_open:
+                    return near  # a fist cannot wave or push: it never takes over from an open hand
                 return near if best is near or self._score(near) >= 0.8 * self._score(best) else best
             if self._waiting(prev) and self._score(best) < 1.25 * self._score(prev):
                 return None  # the followed hand is out of sight for a moment: wait for it
@@ -159,17 +163,23 @@ class Interaction:
         events: list[GestureEvent] = []
         if hand is not None:
             if self._followed is not None and hand is not self._near(hand):
-                self.classifier.reset()  # a different hand: its history starts now
+                # a different hand: its history starts now (a waving episode under way goes on)
+                old = self.classifier
+                self.classifier = GestureClassifier(self.cfg)
+                self.classifier.carry_episode(old)
                 self._sweep = 0.0
             elif self._followed is not None and t > self._last_seen:
                 dx = abs(float(hand.palm_center_px[0] - self._followed.palm_center_px[0]))
                 self._sweep = dx / (max(hand.palm_width, 1e-6) * (t - self._last_seen))
             self._followed = hand
             self._last_seen = t
-            for g in self.classifier.update(t, hand):
+            for g in self.classifier.update(t, hand, missed=self._missed):
                 events.append(GestureEvent(t=t, gesture=g, frame=frame))
-        elif self._last_seen is not None and t - self._last_seen > cfg.max_gap_s:
-            self._followed = None
+            self._missed = False
+        else:
+            self._missed = True
+            if self._last_seen is not None and t - self._last_seen > cfg.max_gap_s:
+                self._followed = None
         for ev in events:
             if ev.gesture == "wave" and self.state == IDLE:
                 self.state = ENGAGED
@@ -185,11 +195,16 @@ class Interaction:
         return InteractionOutput(state=self.state, events=events, control=control, hand=hand)
 
     def _near(self, hand: HandObservation) -> HandObservation | None:
-        """`hand` if it continues the followed one (close to it), else None."""
+        """`hand` if it continues the followed one (close to it and of about its size), else None.
+        The size test keeps a bystander's hand that passes close by, nearer the camera, from
+        being taken for the followed hand (its larger palm would look like a push)."""
         prev = self._followed
         if prev is None:
             return None
         d = np.linalg.norm(hand.palm_center_px - prev.palm_center_px)
+        k = hand.palm_width / max(prev.palm_width, 1e-6)
+        if max(k, 1.0 / max(k, 1e-6)) > self.cfg.same_hand_size_ratio:
+            return None
         return hand if d <= self._reach() * prev.palm_width else None
 
     def _reach(self) -> float:

@@ -49,8 +49,8 @@ class Look:
 
 # Seeds of the report: thresholds are set on TUNING_SEEDS only; HELDOUT_SEEDS are scored once they
 # are fixed (an 18-clip seed holds 12 labelled clips: 5-7 waves and 5-7 pushes, visits counted in both).
-TUNING_SEEDS = (1, 2, 3, 4)
-HELDOUT_SEEDS = (5, 6, 7, 8)
+TUNING_SEEDS = (1, 2, 3, 4, 5, 6)
+HELDOUT_SEEDS = (7, 8, 9, 10)
 CLIPS_PER_SEED = 18
 
 SETS: dict[str, Look] = {

@@ -155,3 +155,46 @@ def test_a_hand_that_left_slowly_is_replaced_at_once():
     outs = run(_with_fist(trajectory(fn, 1.5)))[1]
     after = [o for t, o in outs if t > 1.01]
     assert after and all(o.hand is not None and not o.hand.is_open for o in after)
+
+
+def test_a_fist_never_takes_over_from_an_open_hand():
+    # a bystander's big fist shows up for two frames while the visitor pushes: the push is kept
+    traj = trajectory(push_fn(1.0, 1.7, 0.9, 1.4, pw=50), 2.5)
+    for t, hs in traj:
+        if 0.95 <= t < 1.02:
+            hs.append(hand(330, 430, 120, open_=False))
+    _, outs = run(traj)
+    assert [e.gesture for _, o in outs for e in o.events] == ["push"]
+
+
+def test_a_larger_hand_passing_close_by_is_not_the_followed_hand():
+    # a still visitor's hand; a bystander's hand twice its size comes up next to it and the
+    # visitor's hand drops out for a frame: the big one must not pass for the same hand (a push)
+    traj = [(i / 30, [hand(320, 240, 36)]) for i in range(40)]
+    for i in range(30, 36):
+        traj[i] = (i / 30, [hand(300, 270, 72)] + ([] if i == 32 else traj[i][1]))
+    _, outs = run(traj)
+    assert not [e for _, o in outs for e in o.events]
+
+
+def test_a_wave_that_hops_between_hands_is_one_wave():
+    # the waving hand's track hops to a nearby fist and back twice: still one wave event
+    traj = trajectory(wave_fn(1.5, 1.0, pw=50, start=0.3), 4.0)
+    for t, hs in traj:
+        if 1.6 <= t < 1.7 or 2.6 <= t < 2.7:
+            hs[:] = [hand(120, 400, 30, open_=False)]
+    _, outs = run(traj)
+    assert [e.gesture for _, o in outs for e in o.events] == ["wave"]
+
+
+def test_hand_found_again_small_after_one_lost_frame_is_not_a_push():
+    # one frame without the hand, then MediaPipe's fresh detection comes out 30 % small for a few
+    # frames and settles back: the growth back to its size is no push
+    def fn(t):
+        i = round(t * 30)
+        if i == 30:
+            return None
+        return hand(320, 240, 40 - 12 * min(max(38 - i, 0) / 4, 1) if i > 30 else 40)
+
+    _, outs = run(trajectory(fn, 2.5))
+    assert not [e for _, o in outs for e in o.events]
