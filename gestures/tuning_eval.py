@@ -330,9 +330,13 @@ def main(argv: list[str] | None = None) -> int:
     try:
         seeds = parse_seeds(args.seeds)
         bad = [s for s in sets if s not in tuning.SETS]
-        if bad or not sets or args.clips <= 0 or media is None:
-            raise ValueError(f"unknown set {bad}" if bad or not sets else
-                             "--clips must be positive" if args.clips <= 0 else "shared media not found")
+        if bad or not sets:
+            known = ", ".join(tuning.SETS)
+            raise ValueError(f"--sets: unknown set {', '.join(bad) or '(none)'} (known: {known})")
+        if args.clips <= 0:
+            raise ValueError("--clips must be a positive number")
+        if media is None:
+            raise ValueError("shared media not found: set WATERDROP_MEDIA or put it at ../shared/media")
     except ValueError as e:
         print(f"waterdrop: error: {e}", file=sys.stderr)
         return 2
