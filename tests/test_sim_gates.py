@@ -1,5 +1,5 @@
 """Physics gates (small CPU scenes, plain asserts): the walls carry a column at the right
-pressure, surface tension keeps linear momentum and marks only a drop's surface."""
+pressure, surface tension keeps momentum, marks only a drop's surface and holds its Laplace pressure."""
 
 import numpy as np
 import pytest
@@ -71,3 +71,13 @@ def test_a_settled_drop_flags_only_its_surface_shell():
     flagged = g > unit.threshold
     assert flagged.sum() > 0.3 * f.n
     assert not (flagged & (r < radius - 1.5 * f.h)).any()  # the shell: the outer 1.5 h
+
+
+def test_a_drops_laplace_pressure_is_2_sigma_over_r():
+    # R = 10 spacings, settled one l = 2 period; measured 1.11 (the paper's force: 8x)
+    from app.validation import laplace_pressure
+
+    r = laplace_pressure.run(10, "accurate")
+    assert r["status"] == "ok", r.get("reason")
+    assert r["error"] < 0.2
+    assert r["spurious_speed_max"] < 0.1  # m/s, in a drop of 1 cm
