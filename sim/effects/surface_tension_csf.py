@@ -53,6 +53,7 @@ class CsfSurfaceTension:
         self.W = walls
         self.c_grad = Coefficients(cfg.h).poly6_grad
         self.sigma = cfg.surface_tension
+        self.kappa_max = 2.0 / cfg.h  # a sphere of radius h
         self.threshold = cfg.surface_threshold * cfg.rest_density / cfg.h
         self.accurate = cfg.pressure == "accurate" or cfg.solver == "dfsph"
         cap = particles.capacity
@@ -186,7 +187,9 @@ class CsfSurfaceTension:
                         w = P.w(xi - P.x[j])
                         num += w * self.kappa[j]
                         den += w
-                kb = num / den
+                # the kernel resolves no drop smaller than itself: a spray of a few particles
+                # would read kappa ~ 4 / h and be flung about by its own pull
+                kb = ti.math.clamp(num / den, -self.kappa_max, self.kappa_max)
             self.kappa_bar[i] = kb
 
     @ti.func
