@@ -276,57 +276,68 @@ def plots(result: dict, folder: str) -> list[str]:
     import matplotlib.pyplot as plt
 
     names = []
-    cases = [c for c in CASES if any(r["case"] == c for r in result["cases"])]
-    if cases:
-        cols = 3
-        rows_n = math.ceil(len(cases) / cols)
-        fig, axes = plt.subplots(rows_n, cols, figsize=(5 * cols, 4 * rows_n), squeeze=False)
-        for ax, case in zip(axes.flat, cases, strict=False):
-            _error_axes(ax, case, result)
-        for ax in list(axes.flat)[len(cases):]:
-            ax.axis("off")
-        fig.tight_layout()
-        fig.savefig(os.path.join(folder, "errors_vs_wall_time.png"), dpi=110)
-        plt.close(fig)
-        names.append("errors_vs_wall_time.png")
-    db = [r for r in result["cases"] if r["case"] == "dam_break" and r.get("series")]
-    if db:
-        from app.validation.dam_break import MM_T, MM_Z
+    for name, draw in (("errors_vs_wall_time.png", _plot_errors), ("dam_break_front.png", _plot_dam_break),
+                       ("shapes.png", _plot_shapes)):
+        fig = draw(plt, result)
+        if fig is not None:
+            fig.tight_layout()
+            fig.savefig(os.path.join(folder, name), dpi=110)
+            plt.close(fig)
+            names.append(name)
+    return names
 
-        fig, ax = plt.subplots(figsize=(7, 5))
-        ax.plot(MM_T, MM_Z, "ko", label="Martin & Moyce 1952, n^2 = 2")
-        for r in db:
-            ax.plot(r["series"]["T"], r["series"]["Z"], "-" if r["variant"] == "accurate" else "--",
-                    label=f"{r['variant']} {r['particles']} (raw)")
-        peer = result.get("peer")
-        if peer and peer.get("series"):
-            ax.plot(peer["series"]["T"], peer["series"]["Z"], "r:",
-                    label=f"{peer['name']} {peer['particles']}")
-        ax.set_xlabel("T = t sqrt(2g/a)")
-        ax.set_ylabel("Z = x/a")
-        ax.set_xlim(0, 4.2)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(os.path.join(folder, "dam_break_front.png"), dpi=110)
-        plt.close(fig)
-        names.append("dam_break_front.png")
+
+def _plot_errors(plt, result: dict):
+    cases = [c for c in CASES if any(r["case"] == c for r in result["cases"])]
+    if not cases:
+        return None
+    cols = 3
+    rows_n = math.ceil(len(cases) / cols)
+    fig, axes = plt.subplots(rows_n, cols, figsize=(5 * cols, 4 * rows_n), squeeze=False)
+    for ax, case in zip(axes.flat, cases, strict=False):
+        _error_axes(ax, case, result)
+    for ax in list(axes.flat)[len(cases):]:
+        ax.axis("off")
+    return fig
+
+
+def _plot_dam_break(plt, result: dict):
+    db = [r for r in result["cases"] if r["case"] == "dam_break" and r.get("series")]
+    if not db:
+        return None
+    from app.validation.dam_break import MM_T, MM_Z
+
+    fig, ax = plt.subplots(figsize=(7, 5))
+    ax.plot(MM_T, MM_Z, "ko", label="Martin & Moyce 1952, n^2 = 2")
+    for r in db:
+        ax.plot(r["series"]["T"], r["series"]["Z"], "-" if r["variant"] == "accurate" else "--",
+                label=f"{r['variant']} {r['particles']} (raw)")
+    peer = result.get("peer")
+    if peer and peer.get("series"):
+        ax.plot(peer["series"]["T"], peer["series"]["Z"], "r:", label=f"{peer['name']} {peer['particles']}")
+    ax.set_xlabel("T = t sqrt(2g/a)")
+    ax.set_ylabel("Z = x/a")
+    ax.set_xlim(0, 4.2)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    return fig
+
+
+def _plot_shapes(plt, result: dict):
     shp = [r for r in result["cases"]
            if r["case"] in ("drop_oscillation", "cube_to_sphere") and r.get("series")]
-    if shp:
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-        for ax, case, ylab in ((axes[0], "drop_oscillation", "axis ratio sqrt(<y^2>/<x^2>)"),
-                               (axes[1], "cube_to_sphere", "diagonal / axis extent")):
-            for r in (q for q in shp if q["case"] == case):
-                ax.plot(r["series"]["t"], r["series"]["ratio"], "-" if r["variant"] == "accurate" else "--",
-                        label=f"{r['variant']} {r['particles']}")
-            ax.set_title(CASE_TITLES[case], fontsize=10)
-            ax.set_xlabel("t (s)")
-            ax.set_ylabel(ylab)
-            ax.grid(alpha=0.3)
+    if not shp:
+        return None
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, case, ylab in ((axes[0], "drop_oscillation", "axis ratio sqrt(<y^2>/<x^2>)"),
+                           (axes[1], "cube_to_sphere", "diagonal / axis extent")):
+        for r in (q for q in shp if q["case"] == case):
+            ax.plot(r["series"]["t"], r["series"]["ratio"], "-" if r["variant"] == "accurate" else "--",
+                    label=f"{r['variant']} {r['particles']}")
+        ax.set_title(CASE_TITLES[case], fontsize=10)
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel(ylab)
+        ax.grid(alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(os.path.join(folder, "shapes.png"), dpi=110)
-        plt.close(fig)
-        names.append("shapes.png")
-    return names
+    return fig
