@@ -43,6 +43,13 @@ from sim.kernels import Coefficients, poly6_grad
 vec3 = ti.math.vec3
 
 
+def capillary_limit(cfg: PhysicsConfig) -> float:
+    """The capillary time step of Brackbill et al. (1992), dt <= sqrt(rho h_s^3 / (2 pi sigma)),
+    with a safety factor of 0.25 (h_s = h / 2, the smoothing length)."""
+    hs = 0.5 * cfg.h
+    return 0.25 * math.sqrt(cfg.rest_density * hs**3 / (2 * math.pi * cfg.surface_tension))
+
+
 @ti.data_oriented
 class CsfSurfaceTension:
     limit_name = "capillary"  # in stats()["dt_limit"]
@@ -51,7 +58,9 @@ class CsfSurfaceTension:
     def __init__(self, cfg: PhysicsConfig, particles, walls):
         self.P = particles
         self.W = walls
-        self.c_grad = Coefficients(cfg.h).poly6_grad
+        co = Coefficients(cfg.h)
+        self.c_grad = co.poly6_grad
+        self.w0_inv = 1.0 / (co.poly6 * cfg.h**6)  # 1 / W(0)
         self.sigma = cfg.surface_tension
         self.kappa_max = 2.0 / cfg.h  # a sphere of radius h
         self.threshold = cfg.surface_threshold * cfg.rest_density / cfg.h
@@ -60,14 +69,11 @@ class CsfSurfaceTension:
         self.grad_rho = ti.Vector.field(3, ti.f32, shape=cap)
         self.grad_bar = ti.Vector.field(3, ti.f32, shape=cap)  # grad rho after one smoothing pass
         self.normal = ti.Vector.field(3, ti.f32, shape=cap)  # inward unit normal; 0 off the surface
-        co = Coefficients(cfg.h)
-        self.w0_inv = 1.0 / (co.poly6 * cfg.h**6)
         self.delta = ti.Vector.field(3, ti.f32, shape=cap)  # D_i: the pressure sum's free-surface term
         self.kappa = ti.field(ti.f32, shape=cap)
         self.kappa_bar = ti.field(ti.f32, shape=cap)
         self.fix = RigidCorrection(particles, self)
-        hs = 0.5 * cfg.h
-        self.limit = 0.25 * math.sqrt(cfg.rest_density * hs**3 / (2 * math.pi * cfg.surface_tension))
+        self.limit = capillary_limit(cfg)
 
     def dt_limit(self) -> float:
         return self.limit

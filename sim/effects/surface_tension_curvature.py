@@ -15,12 +15,12 @@ an exact curvature), so linear and angular momentum are kept to round-off. Measu
 paper's. The default model is "csf" (surface_tension_csf.py).
 """
 
-import math
 
 import taichi as ti
 
 from sim.config import PhysicsConfig
 from sim.effects.rigid_correction import RigidCorrection
+from sim.effects.surface_tension_csf import capillary_limit
 from sim.kernels import Coefficients, poly6_grad, poly6_lap
 
 vec3 = ti.math.vec3
@@ -46,8 +46,7 @@ class CurvatureSurfaceTension:
         self.volume = particles.mass / cfg.rest_density
         self.lap = ti.field(ti.f32, shape=cap)
         self.fix = RigidCorrection(particles, self)  # removes the force's total and torque
-        hs = 0.5 * cfg.h
-        self.limit = 0.25 * math.sqrt(cfg.rest_density * hs**3 / (2 * math.pi * cfg.surface_tension))
+        self.limit = capillary_limit(cfg)
 
     def dt_limit(self) -> float:
         return self.limit
