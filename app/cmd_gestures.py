@@ -118,13 +118,12 @@ def _report(args) -> int:
         raise UserError("shared media not found: set WATERDROP_MEDIA or put it at ../shared/media")
     if args.labelled:
         return _labelled_report(args, media)
-    from gestures import tuning, tuning_eval
+    from gestures import tuning_eval
 
-    sets = [s.strip() for s in args.sets.split(",") if s.strip()]
-    unknown = [s for s in sets if s not in tuning.SETS]
-    if unknown or not sets:
-        known = ", ".join(tuning.SETS)
-        raise UserError(f"--sets: unknown set {', '.join(unknown) or '(none)'} (known: {known})")
+    try:
+        sets = tuning_eval.parse_sets(args.sets)
+    except ValueError as e:
+        raise UserError(str(e)) from None
     if args.clips <= 0:
         raise UserError("--clips must be a positive number")
     t0 = time.perf_counter()

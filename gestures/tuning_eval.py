@@ -295,6 +295,16 @@ def format_table(rep: dict, details: bool = False) -> str:
     return "\n".join(lines)
 
 
+def parse_sets(text: str) -> list[str]:
+    """A comma-separated list of the generated sets' names (gestures.tuning.SETS)."""
+    sets = [s.strip() for s in text.split(",") if s.strip()]
+    bad = [s for s in sets if s not in tuning.SETS]
+    if bad or not sets:
+        known = ", ".join(tuning.SETS)
+        raise ValueError(f"--sets: unknown set {', '.join(bad) or '(none)'} (known: {known})")
+    return sets
+
+
 def parse_seeds(text: str) -> list[int]:
     """'tuning', 'heldout' or a comma-separated list of seeds."""
     named = {"tuning": tuning.TUNING_SEEDS, "heldout": tuning.HELDOUT_SEEDS}
@@ -326,13 +336,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--details", action="store_true", help="list every clip that went wrong")
     args = ap.parse_args(argv)
     media = media_dir()
-    sets = [s.strip() for s in args.sets.split(",") if s.strip()]
     try:
+        sets = parse_sets(args.sets)
         seeds = parse_seeds(args.seeds)
-        bad = [s for s in sets if s not in tuning.SETS]
-        if bad or not sets:
-            known = ", ".join(tuning.SETS)
-            raise ValueError(f"--sets: unknown set {', '.join(bad) or '(none)'} (known: {known})")
         if args.clips <= 0:
             raise ValueError("--clips must be a positive number")
         if media is None:

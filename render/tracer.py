@@ -125,30 +125,34 @@ def march(dens: ti.template(), occ: ti.template(), o, d, t0, t1, dims, blocks,
                 break
     tc = t
     if found:
-        lo = before
-        hi = t
         v_lo = v_before
         if v_lo < 0.0:
-            v_lo = sample(dens, o + lo * d, dims)
-        v_hi = v
-        for _ in range(nbisect):
-            m = 0.5 * (lo + hi)
-            vm = sample(dens, o + m * d, dims)
-            beyond = vm >= iso  # on the far side of the crossing
-            if ti.static(leaving):
-                beyond = vm < iso
-            if beyond:
-                hi = m
-                v_hi = vm
-            else:
-                lo = m
-                v_lo = vm
-        # final secant step inside the bracket
-        f = 0.5
-        if ti.abs(v_hi - v_lo) > 1e-9:
-            f = ti.min(ti.max((iso - v_lo) / (v_hi - v_lo), 0.0), 1.0)
-        tc = lo + f * (hi - lo)
+            v_lo = sample(dens, o + before * d, dims)
+        tc = refine(dens, o, d, before, t, v_lo, v, dims, iso, nbisect, leaving)
     return found, tc
+
+
+@ti.func
+def refine(dens: ti.template(), o, d, t_lo, t_hi, v_lo0, v_hi0, dims, iso, nbisect, leaving: ti.template()):
+    """The crossing inside the bracket [t_lo, t_hi] (densities v_lo0, v_hi0): nbisect halvings,
+    then one secant step."""
+    lo, hi, v_lo, v_hi = t_lo, t_hi, v_lo0, v_hi0
+    for _ in range(nbisect):
+        m = 0.5 * (lo + hi)
+        vm = sample(dens, o + m * d, dims)
+        beyond = vm >= iso  # on the far side of the crossing
+        if ti.static(leaving):
+            beyond = vm < iso
+        if beyond:
+            hi = m
+            v_hi = vm
+        else:
+            lo = m
+            v_lo = vm
+    f = 0.5
+    if ti.abs(v_hi - v_lo) > 1e-9:
+        f = ti.min(ti.max((iso - v_lo) / (v_hi - v_lo), 0.0), 1.0)
+    return lo + f * (hi - lo)
 
 
 @ti.func
@@ -262,75 +266,95 @@ def container_hits(o, d, kind, cpos, cyaw, crad, cheight, csize):
     ns = ti.Matrix.zero(ti.f32, 3, 3)  # rows: normals (world)
     rims = ti.Vector([0, 0, 0])
     if kind == KIND_GLASS:
-        ol = o - cpos
-        a = d.x * d.x + d.z * d.z
-        b = 2.0 * (ol.x * d.x + ol.z * d.z)
-        c = ol.x * ol.x + ol.z * ol.z - crad * crad
-        disc = b * b - 4.0 * a * c
-        if a > 1e-12 and disc > 0.0:
-            sq = ti.sqrt(disc)
-            for s in ti.static(range(2)):
-                t = (-b + (2 * s - 1) * sq) / (2.0 * a)
-                y = ol.y + t * d.y
-                if t > 0.0 and 0.0 <= y <= cheight:
-                    q = ol + t * d
-                    ts[s] = t
-                    nv = ti.Vector([q.x, 0.0, q.z]) / crad
-                    for k in ti.static(range(3)):
-                        ns[s, k] = nv[k]
-                    rims[s] = ti.select(y > cheight - RIM, 1, 0)
-        if ti.abs(d.y) > 1e-9:
-            t = -ol.y / d.y
-            q = ol + t * d
-            if t > 0.0 and q.x * q.x + q.z * q.z <= crad * crad:
-                ts[2] = t
-                ns[2, 1] = -1.0
-                rims[2] = BASE
+        ts, ns, rims = _glass_hits(o, d, cpos, crad, cheight)
     elif kind == KIND_BOX:
-        cy = ti.cos(cyaw)
-        sy = ti.sin(cyaw)
-        rel = o - cpos
-        # world = R(yaw) local, R = [[c, 0, s], [0, 1, 0], [-s, 0, c]]
-        ol = ti.Vector([cy * rel.x - sy * rel.z, rel.y, sy * rel.x + cy * rel.z])
-        dl = safe_dir(ti.Vector([cy * d.x - sy * d.z, d.y, sy * d.x + cy * d.z]))
-        half = 0.5 * csize
-        inv = 1.0 / dl
-        ta = (-half - ol) * inv
-        tb = (half - ol) * inv
-        tn = ti.min(ta, tb)
-        tf = ti.max(ta, tb)
-        t_in = ti.max(ti.max(tn[0], tn[1]), tn[2])
-        t_out = ti.min(ti.min(tf[0], tf[1]), tf[2])
-        if t_in < t_out and t_out > 0.0:
-            for s in ti.static(range(2)):
-                t = t_in
-                if ti.static(s == 1):
-                    t = t_out
-                if t > 0.0:
-                    q = ol + t * dl
-                    # which face: the axis where q touches the box
-                    rel_q = ti.abs(q) / half
-                    ax = 0
-                    if rel_q[1] >= rel_q[0] and rel_q[1] >= rel_q[2]:
-                        ax = 1
-                    elif rel_q[2] >= rel_q[0] and rel_q[2] >= rel_q[1]:
-                        ax = 2
-                    if not (ax == 1 and q.y > 0.0):  # the box is open at the top
-                        nl = ti.Vector([0.0, 0.0, 0.0])
-                        for k in ti.static(range(3)):
-                            if k == ax:
-                                nl[k] = ti.select(q[k] > 0.0, 1.0, -1.0)
-                        ts[s] = t
-                        ns[s, 0] = cy * nl.x + sy * nl.z
-                        ns[s, 1] = nl.y
-                        ns[s, 2] = -sy * nl.x + cy * nl.z
-                        edge = 0
-                        for k in ti.static(range(3)):
-                            if k != ax and half[k] - ti.abs(q[k]) < RIM:
-                                edge = 1
-                        if ax == 1:  # the floor: on the table, like the glass's base
-                            edge = BASE
-                        rims[s] = edge
+        ts, ns, rims = _box_hits(o, d, cpos, cyaw, csize)
+    return ts, ns, rims
+
+
+@ti.func
+def _glass_hits(o, d, cpos, crad, cheight):
+    """The glass's side (two crossings) and base."""
+    ts = ti.Vector([INF, INF, INF])
+    ns = ti.Matrix.zero(ti.f32, 3, 3)  # rows: normals (world)
+    rims = ti.Vector([0, 0, 0])
+    ol = o - cpos
+    a = d.x * d.x + d.z * d.z
+    b = 2.0 * (ol.x * d.x + ol.z * d.z)
+    c = ol.x * ol.x + ol.z * ol.z - crad * crad
+    disc = b * b - 4.0 * a * c
+    if a > 1e-12 and disc > 0.0:
+        sq = ti.sqrt(disc)
+        for s in ti.static(range(2)):
+            t = (-b + (2 * s - 1) * sq) / (2.0 * a)
+            y = ol.y + t * d.y
+            if t > 0.0 and 0.0 <= y <= cheight:
+                q = ol + t * d
+                ts[s] = t
+                nv = ti.Vector([q.x, 0.0, q.z]) / crad
+                for k in ti.static(range(3)):
+                    ns[s, k] = nv[k]
+                rims[s] = ti.select(y > cheight - RIM, 1, 0)
+    if ti.abs(d.y) > 1e-9:
+        t = -ol.y / d.y
+        q = ol + t * d
+        if t > 0.0 and q.x * q.x + q.z * q.z <= crad * crad:
+            ts[2] = t
+            ns[2, 1] = -1.0
+            rims[2] = BASE
+    return ts, ns, rims
+
+
+@ti.func
+def _box_hits(o, d, cpos, cyaw, csize):
+    """The open box's entry and exit faces, in its yawed frame."""
+    ts = ti.Vector([INF, INF, INF])
+    ns = ti.Matrix.zero(ti.f32, 3, 3)  # rows: normals (world)
+    rims = ti.Vector([0, 0, 0])
+    cy = ti.cos(cyaw)
+    sy = ti.sin(cyaw)
+    rel = o - cpos
+    # world = R(yaw) local, R = [[c, 0, s], [0, 1, 0], [-s, 0, c]]
+    ol = ti.Vector([cy * rel.x - sy * rel.z, rel.y, sy * rel.x + cy * rel.z])
+    dl = safe_dir(ti.Vector([cy * d.x - sy * d.z, d.y, sy * d.x + cy * d.z]))
+    half = 0.5 * csize
+    inv = 1.0 / dl
+    ta = (-half - ol) * inv
+    tb = (half - ol) * inv
+    tn = ti.min(ta, tb)
+    tf = ti.max(ta, tb)
+    t_in = ti.max(ti.max(tn[0], tn[1]), tn[2])
+    t_out = ti.min(ti.min(tf[0], tf[1]), tf[2])
+    if t_in < t_out and t_out > 0.0:
+        for s in ti.static(range(2)):
+            t = t_in
+            if ti.static(s == 1):
+                t = t_out
+            if t > 0.0:
+                q = ol + t * dl
+                # which face: the axis where q touches the box
+                rel_q = ti.abs(q) / half
+                ax = 0
+                if rel_q[1] >= rel_q[0] and rel_q[1] >= rel_q[2]:
+                    ax = 1
+                elif rel_q[2] >= rel_q[0] and rel_q[2] >= rel_q[1]:
+                    ax = 2
+                if not (ax == 1 and q.y > 0.0):  # the box is open at the top
+                    nl = ti.Vector([0.0, 0.0, 0.0])
+                    for k in ti.static(range(3)):
+                        if k == ax:
+                            nl[k] = ti.select(q[k] > 0.0, 1.0, -1.0)
+                    ts[s] = t
+                    ns[s, 0] = cy * nl.x + sy * nl.z
+                    ns[s, 1] = nl.y
+                    ns[s, 2] = -sy * nl.x + cy * nl.z
+                    edge = 0
+                    for k in ti.static(range(3)):
+                        if k != ax and half[k] - ti.abs(q[k]) < RIM:
+                            edge = 1
+                    if ax == 1:  # the floor: on the table, like the glass's base
+                        edge = BASE
+                    rims[s] = edge
     return ts, ns, rims
 
 

@@ -30,19 +30,33 @@ def _model(name):
     raise FileNotFoundError(f"SPlisHSPlasH model {base} not found next to {sys.executable}")
 
 
-def main():
-    spec = json.load(open(sys.argv[1]))
-    out_path = sys.argv[2]
-    import numpy as np
-    import pysplishsplash as sph
-
-    scene = spec["scene"]
+def _write_scene(scene: dict) -> tuple[str, str]:
+    """The scene file in a fresh folder, its rigid bodies' models resolved; (folder, path)."""
     for rb in scene.get("RigidBodies", []):
         rb["geometryFile"] = _model(rb["geometryFile"])
     work = tempfile.mkdtemp(prefix="splash-")
     scene_path = os.path.join(work, "scene.json")
     with open(scene_path, "w") as f:
         json.dump(scene, f)
+    return work, scene_path
+
+
+def _result(st: dict, w: list[float], dts: list[float], samples: list[dict]) -> dict:
+    return {"particles": st["n"], "steps": len(w), "step_wall_s": sum(w),
+            "ms_per_step": 1000 * sum(w) / max(1, len(w)),
+            "median_ms_per_step": 1000 * statistics.median(w) if w else None,
+            "dt_mean": statistics.mean(dts) if dts else None, "initial_extent": st["x0"],
+            "samples": samples, "omp_threads": os.environ.get("OMP_NUM_THREADS"),
+            "loadavg": open("/proc/loadavg").read().split()[0]}
+
+
+def main():
+    spec = json.load(open(sys.argv[1]))
+    out_path = sys.argv[2]
+    import numpy as np
+    import pysplishsplash as sph
+
+    work, scene_path = _write_scene(spec["scene"])
     base = sph.Exec.SimulatorBase()
     base.init(["splash", "--no-gui", "--no-initial-pause", "--stopAt", str(spec["stop_at"]),
                "--output-dir", os.path.join(work, "out"), scene_path], "splash")
@@ -81,12 +95,7 @@ def main():
 
     def finish():
         w = step_wall[:max_steps] if max_steps else step_wall
-        res = {"particles": st["n"], "steps": len(w), "step_wall_s": sum(w),
-               "ms_per_step": 1000 * sum(w) / max(1, len(w)),
-               "median_ms_per_step": 1000 * statistics.median(w) if w else None,
-               "dt_mean": statistics.mean(dts) if dts else None, "initial_extent": st["x0"],
-               "samples": samples, "omp_threads": os.environ.get("OMP_NUM_THREADS"),
-               "loadavg": open("/proc/loadavg").read().split()[0]}
+        res = _result(st, w, dts, samples)
         with open(out_path + ".part", "w") as f:
             json.dump(res, f)
         os.replace(out_path + ".part", out_path)
