@@ -198,14 +198,13 @@ class NeighbourGrid:
 
     @ti.func
     def collect(self, i: ti.i32, x):
-        """Neighbour list (j != i, r < h) of sorted particle i; call from a parallel loop. The
-        distance test is counted instead of branched on: a third of the candidates are
-        neighbours, so the branch is mispredicted often (about 10 % faster on the CPU)."""
+        """Neighbour list (j != i, r < h) of sorted particle i; call from a parallel loop."""
         h2 = self.h * self.h
         xi = x[i]
         lo = self.cell_coord(xi - self.h)
         hi = self.cell_coord(xi + self.h)
         k = 0
+        lost = 0
         org = self.origin[None]
         dims = self.dims[None]
         for cz in range(lo[2], hi[2] + 1):
@@ -215,10 +214,14 @@ class NeighbourGrid:
                 if gy * gy + gz * gz < h2:
                     row = (cz * dims[1] + cy) * dims[0]
                     for j in range(self.start[row + lo[0]], self.start[row + hi[0] + 1]):
-                        d = xi - x[j]
-                        if k < self.max_nb:  # almost always: a predictable branch
-                            self.nbr[i, k] = j  # kept only if counted below
-                        k += ti.select(d.dot(d) < h2 and j != i, 1, 0)
-        self.nnbr[i] = ti.min(k, self.max_nb)
-        if k > self.max_nb:
-            ti.atomic_add(self.overflow[None], k - self.max_nb)
+                        if j != i:
+                            d = xi - x[j]
+                            if d.dot(d) < h2:
+                                if k < self.max_nb:
+                                    self.nbr[i, k] = j
+                                    k += 1
+                                else:
+                                    lost += 1
+        self.nnbr[i] = k
+        if lost > 0:
+            ti.atomic_add(self.overflow[None], lost)
