@@ -89,15 +89,20 @@ def develop(img: np.ndarray, look: dict, rng: np.random.Generator) -> np.ndarray
     scale = img.shape[0] / 480.0
     if look.get("defocus", 0.0) > 0:
         img = cv2.GaussianBlur(img, (0, 0), look["defocus"] * scale)
-    img = img * float(look.get("light", 1.0))
+    img = img * float(look.get("light", 1.0))  # a new array: the steps below work in place
     sigma = float(look.get("noise", 0.0))
     if sigma > 0:
         # OpenCV's generator (seeded from rng): ten times faster than numpy's for a whole frame
         cv2.setRNGSeed(int(rng.integers(2**31)))
         noise = np.empty((img.shape[0], img.size // img.shape[0]), np.float32)  # one channel: every value
         cv2.randn(noise, 0.0, sigma)
-        img = img + noise.reshape(img.shape)
-    out = np.clip(img + 0.5, 0, 255).astype(np.uint8)
+        np.add(img, noise.reshape(img.shape), out=img)
+    # round and clip in place: the same values as np.clip(img + 0.5, 0, 255), which took half
+    # of a 1280x720 frame's rendering
+    np.add(img, 0.5, out=img)
+    np.minimum(img, 255, out=img)
+    np.maximum(img, 0, out=img)
+    out = img.astype(np.uint8)
     q = int(look.get("jpeg", 0))
     if q > 0:
         ok, buf = cv2.imencode(".jpg", out, [cv2.IMWRITE_JPEG_QUALITY, q])

@@ -126,6 +126,34 @@ POSITIVE = ("wave", "push", "wave", "early_push", "wave", "visit", "push")
 NEGATIVE = ("vertical", "drift", "pull", "still", "swipe", "slow", "closed")
 
 
+# Where a hand reaches around its palm centre, in palm widths (x left/right, y up to the
+# fingertips and down past the wrist): the open stills' landmarks span x -1.2..1.2, y -1.7..1.0.
+HAND_EXTENT = ((-1.3, 1.3), (-1.8, 1.1))
+
+
+def in_view(motion: synth.Motion, seconds: float, palm: float, centre: tuple[float, float],
+            size: tuple[int, int]) -> tuple[float, tuple[float, float]]:
+    """The drawn palm and centre made to keep the whole hand inside the picture for the whole
+    motion: the palm shrunk only as far as the motion needs, the centre moved the least. (A
+    near wave 1.3 palm widths wide with a 160 px palm swung the hand half out of the frame, so
+    the set measured the cut-off hand, not the tracker on a hand in view.)"""
+    W, H = size
+    ts = np.arange(0.0, seconds, 1 / 30.0)
+    m = np.array([motion(float(t)) for t in ts])  # dx, dy, rot, scale
+    (x0, x1), (y0, y1) = HAND_EXTENT
+    lo_x, hi_x = (m[:, 0] + x0 * m[:, 3]).min(), (m[:, 0] + x1 * m[:, 3]).max()
+    lo_y, hi_y = (m[:, 1] + y0 * m[:, 3]).min(), (m[:, 1] + y1 * m[:, 3]).max()
+    px = palm * H / 480.0  # base palm width in capture pixels
+    fit = min(W / (hi_x - lo_x), H / (hi_y - lo_y))
+    if px > fit:
+        px, palm = fit, fit * 480.0 / H
+
+    def inside(c: float, lo: float, hi: float, n: int) -> float:  # unchanged (bit for bit) if inside
+        return c if lo <= c * n <= hi else float(np.clip(c * n, lo, hi)) / n
+    cx = inside(centre[0], -lo_x * px, W - hi_x * px, W)
+    return palm, (cx, inside(centre[1], -lo_y * px, H - hi_y * px, H))
+
+
 def clips(set_name: str, seed: int, n: int) -> list[TuningClip]:
     """n clips of one set (2/3 labelled), the same for the same (set, seed); a smaller n gives
     the first clips of a larger one."""
@@ -152,6 +180,7 @@ def clips(set_name: str, seed: int, n: int) -> list[TuningClip]:
                  "noise": _u(rng, look.noise), "jpeg": int(_u(rng, look.jpeg)),
                  "defocus": _u(rng, look.defocus)}
         centre = (_u(rng, (0.3, 0.7)), _u(rng, (0.35, 0.6)))
+        palm, centre = in_view(motion, seconds, palm, centre, look.size)
         out.append(TuningClip(f"{set_name}{seed}_{i:02d}_{kind}", still,
                               BACKGROUNDS[int(rng.integers(len(BACKGROUNDS)))], motion, seconds, truth,
                               palm, centre, appear, drawn, seed * 1000 + i))

@@ -105,3 +105,25 @@ def test_report_seeds_keep_tuning_and_heldout_apart(capsys):
         tuning_eval.parse_seeds("seven")
     assert tuning_eval.main(["--seeds", "x"]) == 2
     assert capsys.readouterr().err.startswith("waterdrop: error: --seeds")
+
+
+@pytest.mark.parametrize("name", ["near", "far", "dim"])
+def test_the_whole_hand_stays_in_the_picture(name):
+    look = tuning.SETS[name]
+    W, H = look.size
+    (x0, x1), (y0, y1) = tuning.HAND_EXTENT
+    for c in tuning.clips(name, 1, 18) + tuning.clips(name, 7, 18):
+        assert look.palm[0] - 1e-9 <= c.palm <= look.palm[1] + 1e-9
+        pw = c.palm * H / 480.0
+        for t in np.arange(0.0, c.seconds, 1 / 30.0):
+            dx, dy, _, k = c.motion(float(t))
+            x, y = c.centre[0] * W + dx * pw, c.centre[1] * H + dy * pw
+            assert x + x0 * k * pw >= -1e-6 and x + x1 * k * pw <= W + 1e-6, (c.name, t)
+            assert y + y0 * k * pw >= -1e-6 and y + y1 * k * pw <= H + 1e-6, (c.name, t)
+
+
+def test_a_hand_already_in_view_is_left_as_drawn():
+    palm, centre = tuning.in_view(synth.still, 2.0, 60.0, (0.4, 0.5), (640, 480))
+    assert palm == 60.0 and centre == (0.4, 0.5)
+    palm, centre = tuning.in_view(synth.wave(1.5, amp=1.3), 3.0, 170.0, (0.3, 0.5), (640, 480))
+    assert palm < 170.0 and centre[0] > 0.3  # shrunk to fit the swing, moved off the edge
