@@ -28,12 +28,14 @@ log = logging.getLogger(__name__)
 
 CACHE_VERSION = "2"
 FPS = 30.0
-TRACKERS = ("plain", "zoom")  # plain: one landmarker on a 640-wide picture; zoom: small-hand finder too
-ZOOM_VERSION = "4"  # part of the cache key of landmarks tracked by the zoom tracker
+# plain: MediaPipe's landmarker on a 640-wide picture; scheduled: our own detection schedule
+# (gestures.scheduled) on the same picture; zoom: the plain one plus the small-hand finder
+TRACKERS = ("plain", "scheduled", "zoom")
+VERSIONS = {"zoom": "4", "scheduled": "2"}  # part of the cache key: a changed tracker tracks again
 
 
 def _tag(tracker_kind: str) -> str:
-    return tracker_kind if tracker_kind == "plain" else f"{tracker_kind}{ZOOM_VERSION}"
+    return f"{tracker_kind}{VERSIONS.get(tracker_kind, '')}"
 
 
 @dataclass
@@ -84,6 +86,10 @@ def make_tracker(kind: str, num_hands: int):
 
     if kind == "plain":
         return ScaledTracker(HandTracker(num_hands=num_hands))
+    if kind == "scheduled":
+        from gestures.scheduled import ScheduledTracker
+
+        return ScheduledTracker()  # it scales the picture for the detector itself
     from gestures.zoom import ZoomTracker
 
     return ZoomTracker(num_hands=num_hands)
@@ -150,21 +156,46 @@ def _patch(media: Path, still: str):
     return synth.cut_hand(img, h)
 
 
+def _kinds(tracker_kind: str) -> list[str]:
+    """'scheduled,plain': the first is reported, the others tracked on the same rendered frames
+    (rendering a far clip costs more than tracking it) and cached for a later report."""
+    kinds = [k.strip() for k in tracker_kind.split(",") if k.strip()]
+    bad = [k for k in kinds if k not in TRACKERS]
+    if bad or not kinds:
+        known = ", ".join(TRACKERS)
+        raise ValueError(f"--tracker: unknown tracker {', '.join(bad) or '(none)'} (known: {known})")
+    return kinds
+
+
+def _cached_or_tracked(paths: dict[str, Path], name: str, kind: str, truth, render,
+                       num_hands: int) -> Tracked:
+    """The first kind's Tracked; every kind not cached is tracked on one rendering and saved."""
+    got = {k: _load(p, name, kind, truth) for k, p in paths.items()}
+    first = next(iter(paths))
+    if all(v is not None for v in got.values()):
+        return got[first]
+    frames = render()
+    size = (frames[0].shape[1], frames[0].shape[0])
+    for k, path in paths.items():
+        if got[k] is None:
+            hands, ms, cpu = _track(frames, k, num_hands)
+            got[k] = Tracked(name, kind, truth, hands, ms, cpu)
+            _save(path, got[k], size)
+    return got[first]
+
+
 def track_clip(set_name: str, seed: int, index: int, media: Path, tracker_kind: str,
                num_hands: int) -> Tracked:
-    """One generated clip of a set, tracked (or read from the cache)."""
+    """One generated clip of a set, tracked (or read from the cache); `tracker_kind` may name
+    several trackers (see _kinds)."""
     clip = tuning.clips(set_name, seed, index + 1)[index]
-    parts = (set_name, clip.name, clip.still, clip.background, clip.palm, clip.centre, clip.appear_at,
-             sorted(clip.look.items()), clip.seconds, _tag(tracker_kind), num_hands)
-    path = cache_dir() / f"clip-{clip.name}-{_key(*parts)}.json"
-    got = _load(path, clip.name, "labelled", clip.truth)
-    if got is not None:
-        return got
-    frames = tuning.render_clip(clip, set_name, media, _patch(media, clip.still))
-    hands, ms, cpu = _track(frames, tracker_kind, num_hands)
-    tr = Tracked(clip.name, "labelled", clip.truth, hands, ms, cpu)
-    _save(path, tr, (frames[0].shape[1], frames[0].shape[0]))
-    return tr
+    paths = {}
+    for k in _kinds(tracker_kind):
+        parts = (set_name, clip.name, clip.still, clip.background, clip.palm, clip.centre, clip.appear_at,
+                 sorted(clip.look.items()), clip.seconds, _tag(k), num_hands)
+        paths[k] = cache_dir() / f"clip-{clip.name}-{_key(*parts)}.json"
+    render = lambda: tuning.render_clip(clip, set_name, media, _patch(media, clip.still))  # noqa: E731
+    return _cached_or_tracked(paths, clip.name, "labelled", clip.truth, render, num_hands)
 
 
 def signer_files(media: Path) -> list[Path]:
@@ -180,18 +211,15 @@ def track_signer(set_name: str, path: Path, tracker_kind: str, num_hands: int) -
     look = tuning.SETS[set_name]
     drawn = tuning.signer_look(set_name)
     name = f"{set_name}_{path.stem.replace('intelsv__', '')}"
-    parts = (set_name, path.name, sorted(drawn.items()), look.size, look.scene_scale, _tag(tracker_kind),
-             num_hands)
-    cache = cache_dir() / f"signer-{name}-{_key(*parts)}.json"
-    got = _load(cache, name, "negative", [])
-    if got is not None:
-        return got
-    frames = synth.read_frames(path, size=(640, 480))
-    frames = camera_sim.degrade_clip(frames, look.size, drawn, look.scene_scale, seed=len(name))
-    hands, ms, cpu = _track(frames, tracker_kind, num_hands)
-    tr = Tracked(name, "negative", [], hands, ms, cpu)
-    _save(cache, tr, look.size)
-    return tr
+    paths = {}
+    for k in _kinds(tracker_kind):
+        parts = (set_name, path.name, sorted(drawn.items()), look.size, look.scene_scale, _tag(k), num_hands)
+        paths[k] = cache_dir() / f"signer-{name}-{_key(*parts)}.json"
+
+    def render() -> list[np.ndarray]:
+        frames = synth.read_frames(path, size=(640, 480))
+        return camera_sim.degrade_clip(frames, look.size, drawn, look.scene_scale, seed=len(name))
+    return _cached_or_tracked(paths, name, "negative", [], render, num_hands)
 
 
 def _job(job: tuple) -> Tracked:
@@ -331,6 +359,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", default="tuning", help="tuning | heldout | comma-separated seeds")
     ap.add_argument("--clips", type=int, default=tuning.CLIPS_PER_SEED, help="clips per set and seed")
     ap.add_argument("--sets", default="near,far,dim")
+    ap.add_argument("--tracker", default="plain",
+                    help="plain | scheduled | zoom; a list (scheduled,plain) also tracks the others on "
+                         "the same frames, for their own report later")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--no-signers", action="store_true")
     ap.add_argument("--details", action="store_true", help="list every clip that went wrong")
@@ -339,6 +370,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         sets = parse_sets(args.sets)
         seeds = parse_seeds(args.seeds)
+        _kinds(args.tracker)
         if args.clips <= 0:
             raise ValueError("--clips must be a positive number")
         if media is None:
@@ -346,9 +378,10 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as e:
         print(f"waterdrop: error: {e}", file=sys.stderr)
         return 2
-    tracked = track_sets(sets, seeds, args.clips, media, signers=not args.no_signers,
+    tracked = track_sets(sets, seeds, args.clips, media, args.tracker, signers=not args.no_signers,
                          workers=max(args.workers, 1))
-    print(f"seeds {','.join(map(str, seeds))}, tracker plain, {args.clips} clips per set and seed")
+    print(f"seeds {','.join(map(str, seeds))}, tracker {_kinds(args.tracker)[0]}, {args.clips} clips per set "
+          "and seed")
     print(format_table(report(tracked), details=args.details))
     return 0
 

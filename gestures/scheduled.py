@@ -1,0 +1,312 @@
+"""A hand tracker that decides itself when the palm detector runs: one followed hand every
+frame, one more model run every few frames.
+
+MediaPipe's landmarker runs its palm detector on every frame where it tracks fewer hands than
+it may, and never while it tracks that many: with `num_hands=2` and one hand in view a frame
+costs a palm detection and a landmark model (about 21 ms CPU on 2 cores), and two signers' hands
+in the background hold both slots so a visitor's hand that comes in is never looked for. Here
+the two models run as separate MediaPipe graphs (the wheel's own PalmDetectionCpu and
+HandLandmarkCpu subgraphs, full models) and the schedule is ours:
+
+- the primary hand (the largest, a fist counting `FIST_WEIGHT` of its size, as the interaction
+  chooses) gets the landmark model on every frame;
+- every `extra_every`-th frame runs one more model: the palm detector (new hands away from the
+  tracked ones become secondaries), or, on alternate turns, the landmark model on one secondary
+  (round-robin, the newest first) — a secondary that then scores `TAKEOVER` x the primary
+  becomes the primary;
+- while no hand is tracked the detector runs on every frame (a hand that comes in is found at
+  once, the same cost as MediaPipe's loop then).
+
+So a frame costs one landmark model, plus one more model run every `extra_every` frames; and a
+hand coming in while others are tracked is found within `2 * extra_every` frames. A secondary
+is reported only in the frames where its landmarks were refreshed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gestures.tracker import TrackerError, model_files, observe_frame
+from gestures.types import Frame, HandObservation
+from gestures.zoom import tiles
+
+FIST_WEIGHT = 0.6  # a closed hand counts this much of its size (only an open hand gestures)
+TAKEOVER = 1.25  # a secondary takes the primary's place when it scores this much more
+MAX_SECONDARY = 2
+
+_DETECT = """
+input_stream: "image"
+output_stream: "rects"
+node { calculator: "PalmDetectionCpu" input_stream: "IMAGE:image" output_stream: "DETECTIONS:dets"
+       input_side_packet: "MODEL_COMPLEXITY:model_complexity" }
+node { calculator: "ImagePropertiesCalculator" input_stream: "IMAGE:image" output_stream: "SIZE:size" }
+node { calculator: "BeginLoopDetectionCalculator" input_stream: "ITERABLE:dets" input_stream: "CLONE:size"
+       output_stream: "ITEM:det" output_stream: "CLONE:size_item" output_stream: "BATCH_END:ts" }
+node { calculator: "PalmDetectionDetectionToRoi" input_stream: "DETECTION:det"
+       input_stream: "IMAGE_SIZE:size_item" output_stream: "ROI:rect" }
+node { calculator: "EndLoopNormalizedRectCalculator" input_stream: "ITEM:rect" input_stream: "BATCH_END:ts"
+       output_stream: "ITERABLE:rects" }
+"""
+
+_LANDMARKS = """
+input_stream: "image"
+input_stream: "roi"
+output_stream: "landmarks"
+output_stream: "world"
+output_stream: "handedness"
+output_stream: "next_roi"
+node { calculator: "ImagePropertiesCalculator" input_stream: "IMAGE:image" output_stream: "SIZE:size" }
+node { calculator: "HandLandmarkCpu" input_stream: "IMAGE:image" input_stream: "ROI:roi"
+       output_stream: "LANDMARKS:landmarks" output_stream: "WORLD_LANDMARKS:world"
+       output_stream: "HANDEDNESS:handedness" input_side_packet: "MODEL_COMPLEXITY:model_complexity" }
+node { calculator: "HandLandmarkLandmarksToRoi" input_stream: "IMAGE_SIZE:size"
+       input_stream: "LANDMARKS:landmarks" output_stream: "ROI:next_roi" }
+"""
+
+
+def _graph(text: str, params: dict, outputs: list[str]):
+    from google.protobuf import text_format
+    from mediapipe.framework import calculator_pb2
+    from mediapipe.python.solution_base import SolutionBase
+
+    model_files()  # a clear error when the wheel lacks its models
+    cfg = text_format.Parse(text, calculator_pb2.CalculatorGraphConfig())
+    return SolutionBase(graph_config=cfg, side_inputs={"model_complexity": 1}, calculator_params=params,
+                        outputs=outputs)
+
+
+@dataclass
+class _Picture:
+    """One frame as the models get it: RGB at full size and at most `main_width` wide."""
+
+    full: np.ndarray
+    small: np.ndarray
+    size: tuple[int, int]  # full size (w, h): landmarks come back normalised to it
+
+
+@dataclass
+class _Track:
+    roi: object  # mediapipe NormalizedRect: where to run the landmark model next
+    hand: HandObservation | None = None  # its last landmarks (None: a detection not yet refined)
+
+
+def score(h: HandObservation) -> float:
+    """How strongly a hand claims the primary place: its size, a fist counting less."""
+    return h.palm_width * (1.0 if h.is_open else FIST_WEIGHT)
+
+
+def _inside(roi, hand: HandObservation) -> bool:
+    """Whether a detection's square lies on a tracked hand (its palm centre inside the square)."""
+    x, y = hand.palm_center
+    return abs(x - roi.x_center) < 0.5 * roi.width and abs(y - roi.y_center) < 0.5 * roi.height
+
+
+def _overlap(a, b) -> bool:
+    """Two squares on the same hand (centres within half a side)."""
+    return abs(a.x_center - b.x_center) < 0.5 * b.width and abs(a.y_center - b.y_center) < 0.5 * b.height
+
+
+class MediaPipeModels:
+    """The palm detector and the landmark model as two MediaPipe graphs (the wheel's own
+    subgraphs and full models); no state between calls."""
+
+    def __init__(self, min_detection: float = 0.5, min_presence: float = 0.5) -> None:
+        try:
+            det = {"palmdetectioncpu__TensorsToDetectionsCalculator.min_score_thresh": min_detection}
+            self._det = _graph(_DETECT, det, ["rects"])
+            lmk = {"handlandmarkcpu__ThresholdingCalculator.threshold": min_presence}
+            self._lmk = _graph(_LANDMARKS, lmk, ["landmarks", "world", "handedness", "next_roi"])
+        except TrackerError:
+            raise
+        except Exception as e:  # the graph runtime itself: one clear line
+            raise TrackerError(f"MediaPipe graphs unavailable: {e}") from None
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """One run of each graph on a blank picture: the models' first run sets up the runtime
+        (100-200 ms), which would otherwise land on the first tracked frame."""
+        from mediapipe.framework.formats import rect_pb2
+
+        blank = np.zeros((64, 64, 3), np.uint8)
+        self._det.process({"image": blank})
+        roi = rect_pb2.NormalizedRect(x_center=0.5, y_center=0.5, width=0.5, height=0.5, rotation=0.0)
+        self._lmk.process({"image": blank, "roi": roi})
+
+    def detect(self, rgb: np.ndarray) -> list:
+        """Hand squares (NormalizedRect, normalised to rgb) from the palm detector."""
+        return list(self._det.process({"image": rgb}).rects or [])
+
+    def landmarks(self, rgb: np.ndarray, roi, size: tuple[int, int]):
+        """(hand, next square) from the landmark model on one square; (None, None) if no hand."""
+        r = self._lmk.process({"image": rgb, "roi": roi})
+        if r.landmarks is None or r.next_roi is None:
+            return None, None
+        lm = np.array([(p.x, p.y, p.z) for p in r.landmarks.landmark])
+        wl = np.zeros((21, 3)) if r.world is None else np.array([(p.x, p.y, p.z) for p in r.world.landmark])
+        c = r.handedness.classification[0] if r.handedness is not None else None
+        # HandLandmarkCpu labels as for a mirrored picture: swapped to match the Tasks landmarker
+        label = {"Left": "Right", "Right": "Left"}.get(c.label, c.label) if c is not None else ""
+        return HandObservation(lm, wl, size, label, float(c.score) if c is not None else 0.0), r.next_roi
+
+    def close(self) -> None:
+        for g in (self._det, self._lmk):
+            if g is not None:
+                g.close()
+        self._det = self._lmk = None
+
+
+class ScheduledTracker:
+    """tracker.observe(frame) -> list[HandObservation]: the primary hand first, then any
+    secondary refreshed in this frame. `.stats` counts the model runs."""
+
+    def __init__(self, extra_every: int = 3, detect_turns: int = 2, main_width: int = 640,
+                 tile_frac: float = 0.5, min_detection: float = 0.5, min_presence: float = 0.5,
+                 models=None) -> None:
+        self._models = models if models is not None else MediaPipeModels(min_detection, min_presence)
+        self.api = "scheduled"
+        self.extra_every, self.detect_turns = max(1, int(extra_every)), max(1, int(detect_turns))
+        self.main_width, self.tile_frac = main_width, tile_frac
+        self._looks = 0
+        self._primary: _Track | None = None
+        self._secondary: list[_Track] = []
+        self._n = 0
+        self._turn = 0
+        self.stats = {"landmarks": 0, "detect": 0, "frames": 0}
+
+    def observe(self, frame: Frame) -> list[HandObservation]:
+        return observe_frame(self, frame)
+
+    def observe_image(self, bgr: np.ndarray, t: float) -> list[HandObservation]:
+        """Tracks hands in one BGR image (t is unused: the graphs keep no state between frames)."""
+        import cv2
+
+        if self._models is None:
+            raise TrackerError("tracker is closed")
+        h, w = bgr.shape[:2]
+        small = bgr if w <= self.main_width else cv2.resize(
+            bgr, (self.main_width, round(h * self.main_width / w)), interpolation=cv2.INTER_AREA)
+        rgb = lambda im: np.ascontiguousarray(cv2.cvtColor(im, cv2.COLOR_BGR2RGB))  # noqa: E731
+        pic = _Picture(rgb(bgr), rgb(small) if small is not bgr else None, (w, h))
+        if pic.small is None:
+            pic.small = pic.full
+        self._n += 1
+        self.stats["frames"] += 1
+        out: list[HandObservation] = []
+        if not self._follow(pic):  # nothing tracked: look on every frame
+            self._detect(pic)
+            self._follow(pic)
+        elif self._n % self.extra_every == 0:
+            out = self._extra(pic)
+        if self._primary is None:
+            return []
+        return self._arbitrate([self._primary.hand] + out)
+
+    def _follow(self, pic: _Picture) -> bool:
+        """The landmark model on the primary; if it is gone, on the strongest secondary (one try:
+        the rest wait for their turn). False when no hand is tracked."""
+        for _ in range(2):
+            if self._primary is None:
+                self._promote()
+            if self._primary is None:
+                return False
+            hand, roi = self._landmarks(pic, self._primary.roi)
+            if hand is not None:
+                self._primary.hand, self._primary.roi = hand, roi
+                return True
+            self._primary = None
+        return False
+
+    def _extra(self, pic: _Picture) -> list[HandObservation]:
+        """One more model run: the palm detector, or (on alternate turns) one secondary."""
+        self._turn += 1
+        if not self._secondary or self._turn % (self.detect_turns + 1):
+            self._detect(pic)
+            return []
+        tr = self._secondary.pop(0)
+        tr.hand, tr.roi = self._landmarks(pic, tr.roi)
+        if tr.hand is None:
+            return []
+        self._secondary.append(tr)  # refreshed: to the back of the queue
+        return [tr.hand]
+
+    def _arbitrate(self, hands: list[HandObservation]) -> list[HandObservation]:
+        """Drops a secondary lying on the primary; lets a much stronger secondary take over."""
+        p = self._primary
+        keep = [p.hand]
+        for tr in list(self._secondary):
+            h = tr.hand
+            if h is None or not any(o is h for o in hands[1:]):
+                continue
+            gap = np.linalg.norm(h.palm_center_px - p.hand.palm_center_px)
+            if gap < 0.5 * max(h.palm_width, p.hand.palm_width):
+                self._secondary.remove(tr)  # the same hand found twice
+                continue
+            keep.append(h)
+            if score(h) > TAKEOVER * score(p.hand):
+                self._secondary.remove(tr)
+                self._secondary.insert(0, p)
+                self._primary = p = tr
+        keep.sort(key=lambda h: h is not p.hand)
+        return keep
+
+    def _promote(self) -> None:
+        """The strongest secondary becomes the primary (a refined one before a bare detection,
+        which the detector listed largest first)."""
+        if not self._secondary:
+            return
+        best = max(self._secondary, key=lambda tr: -1.0 if tr.hand is None else score(tr.hand))
+        self._secondary.remove(best)
+        self._primary = best
+
+    def _detect(self, pic: _Picture) -> None:
+        """The palm detector on the picture or, on alternate turns in a picture wider than
+        `main_width`, on one full-size tile (a far hand's palm is 3-6 px wide at the detector's
+        192 px on the whole picture, 2-3 times that on a tile): each hand away from the tracked
+        ones joins the front of the secondaries' queue (largest first), refined on the next turn."""
+        self.stats["detect"] += 1
+        self._looks += 1
+        W, H = pic.size
+        grid = tiles(pic.size, round(self.tile_frac * H)) if W > self.main_width else []
+        rects = []
+        if not grid or self._looks % 2:
+            rects = self._models.detect(pic.small)
+        else:
+            x0, y0, side = grid[(self._looks // 2) % len(grid)]
+            crop = np.ascontiguousarray(pic.full[y0:y0 + side, x0:x0 + side])
+            for r in self._models.detect(crop):
+                r.x_center, r.y_center = (x0 + r.x_center * side) / W, (y0 + r.y_center * side) / H
+                r.width, r.height = r.width * side / W, r.height * side / H
+                rects.append(r)
+        rects.sort(key=lambda r: -r.width * r.height)
+        tracks = [self._primary, *self._secondary]
+        known = [tr.hand for tr in tracks if tr is not None and tr.hand is not None]
+        bare = [tr.roi for tr in self._secondary if tr.hand is None]
+        fresh: list[_Track] = []
+        for roi in rects:
+            if any(_inside(roi, h) for h in known) or any(_overlap(roi, r) for r in bare):
+                continue
+            fresh.append(_Track(roi))
+            bare.append(roi)
+        self._secondary = (fresh + self._secondary)[:MAX_SECONDARY]
+
+    def _landmarks(self, pic: _Picture, roi):
+        """(hand, next roi) from the landmark model on one square; (None, None) if no hand there.
+        A square up to 2x the model's 224 px is cut from the full-size picture (a far hand keeps
+        its detail), a larger one from the small picture (less aliasing, less to copy)."""
+        self.stats["landmarks"] += 1
+        side = max(roi.width * pic.size[0], roi.height * pic.size[1])
+        img = pic.full if side <= 448 else pic.small
+        return self._models.landmarks(img, roi, pic.size)
+
+    def close(self) -> None:
+        if self._models is not None:
+            self._models.close()
+            self._models = None
+
+    def __enter__(self) -> ScheduledTracker:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

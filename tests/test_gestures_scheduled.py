@@ -1,0 +1,119 @@
+"""The scheduled tracker's decisions (gestures.scheduled) on a scene of fake hands: which model
+runs on which frame, how a new hand is found while others are tracked, who is the primary.
+Fake models stand in for MediaPipe (numpy only)."""
+
+from dataclasses import dataclass
+
+import numpy as np
+from gestures_hands import hand
+
+from gestures.scheduled import ScheduledTracker
+
+
+@dataclass
+class Square:  # the fields of MediaPipe's NormalizedRect that the tracker reads and writes
+    x_center: float
+    y_center: float
+    width: float
+    height: float
+
+
+class FakeModels:
+    """A scene of hands (cx, cy, pw in pixels of a 640x480 picture) per frame; the detector
+    finds every hand, the landmark model the hand whose palm lies in the square it is given."""
+
+    def __init__(self, scene):
+        self.scene, self.frame = scene, 0
+        self.calls: list[tuple[int, str]] = []
+
+    def _hands(self, size):
+        W, H = size
+        k = W / 640.0
+        return [(cx * k / W, cy * k / H, pw * k, size) for cx, cy, pw in self.scene(self.frame)]
+
+    def detect(self, rgb):
+        self.calls.append((self.frame, "detect"))
+        size = (rgb.shape[1], rgb.shape[0])
+        return [Square(x, y, 2.5 * pw / size[0], 2.5 * pw / size[1]) for x, y, pw, _ in self._hands(size)]
+
+    def landmarks(self, rgb, roi, size):
+        self.calls.append((self.frame, "landmarks"))
+        for x, y, pw, _ in self._hands(size):
+            if abs(x - roi.x_center) < 0.5 * roi.width and abs(y - roi.y_center) < 0.5 * roi.height:
+                h = hand(x * 640, y * 480, pw)
+                return h, Square(x, y, 2.5 * pw / 640, 2.5 * pw / 480)
+        return None, None
+
+    def close(self):
+        pass
+
+
+def run(scene, frames, **kw):
+    models = FakeModels(scene)
+    tr = ScheduledTracker(models=models, **kw)
+    out = []
+    for i in range(frames):
+        models.frame = i
+        out.append(tr.observe_image(np.zeros((480, 640, 3), np.uint8), i / 30.0))
+    return out, models.calls
+
+
+def per_frame(calls, frames, what):
+    return np.bincount([f for f, w in calls if w == what], minlength=frames)
+
+
+def test_nothing_in_view_runs_only_the_detector_on_every_frame():
+    out, calls = run(lambda i: [], 30)
+    assert all(h == [] for h in out)
+    assert per_frame(calls, 30, "detect").tolist() == [1] * 30
+    assert per_frame(calls, 30, "landmarks").sum() == 0
+
+
+def test_one_hand_costs_one_landmark_run_a_frame_and_a_detection_every_third():
+    out, calls = run(lambda i: [(320, 240, 60)], 60)
+    assert all(len(h) == 1 and abs(h[0].palm_width - 60) < 3 for h in out)
+    lm, det = per_frame(calls, 60, "landmarks"), per_frame(calls, 60, "detect")
+    assert lm[1:].tolist() == [1] * 59  # found on frame 0 (detector, then landmarks)
+    assert det[1:].sum() == 20 and det[1:].max() == 1
+    assert (lm + det)[1:].max() <= 2
+
+
+def test_a_hand_coming_in_while_two_are_tracked_is_found_and_takes_over_when_larger():
+    signers = [(150, 200, 40), (500, 220, 38)]
+    visitor = (330, 300, 70)
+    out, calls = run(lambda i: signers + ([visitor] if i >= 20 else []), 60)
+    first = next(i for i, hs in enumerate(out) if any(abs(h.palm_width - 70) < 3 for h in hs))
+    assert 20 <= first <= 20 + 2 * 3  # within two turns of the extra run
+    later = out[first + 1:]
+    assert all(abs(hs[0].palm_width - 70) < 3 for hs in later)  # the primary: reported first, every frame
+    lm, det = per_frame(calls, 60, "landmarks"), per_frame(calls, 60, "detect")
+    assert (lm + det)[30:].mean() <= 1 + 1 / 3 + 1e-9  # one landmark run a frame, one more every third
+
+
+def test_a_smaller_hand_stays_secondary_and_is_reported_on_its_turns():
+    out, _ = run(lambda i: [(320, 240, 80), (120, 240, 40)], 90)
+    assert all(abs(hs[0].palm_width - 80) < 3 for hs in out)
+    small = [i for i, hs in enumerate(out) if len(hs) == 2]
+    assert len(small) >= 90 // 9 - 1 and all(abs(out[i][1].palm_width - 40) < 3 for i in small)
+
+
+def test_a_lost_primary_hands_over_to_a_tracked_secondary_at_once():
+    out, _ = run(lambda i: [(320, 240, 80)] * (i < 40) + [(120, 240, 50)], 60)
+    assert [len(hs) for hs in out[40:]] == [1] * 20
+    assert all(abs(hs[0].palm_width - 50) < 3 for hs in out[40:])
+
+
+def test_a_wide_picture_is_searched_tile_by_tile_as_well():
+    tiles_seen = []
+
+    class Wide(FakeModels):
+        def detect(self, rgb):
+            tiles_seen.append(rgb.shape[:2])
+            return super().detect(rgb)
+
+    models = Wide(lambda i: [])
+    tr = ScheduledTracker(models=models)
+    for i in range(8):
+        models.frame = i
+        tr.observe_image(np.zeros((720, 1280, 3), np.uint8), i / 30.0)
+    assert (360, 640) in tiles_seen and (360, 360) in tiles_seen  # the whole picture, then tiles
