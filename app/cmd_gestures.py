@@ -33,10 +33,13 @@ def register(sub) -> None:
     p.add_argument("--sets", default="near,far,dim,noisy",
                    help="with --report: comma-separated sets (near, far, dim, noisy)")
     p.add_argument("--seed", type=int, default=3, help="with --report: the seed the sets are drawn from")
+    p.add_argument("--seeds", default=None,
+                   help="with --report: seeds pooled in one table: tuning | heldout | a list like 1,2 "
+                        "(overrides --seed)")
     p.add_argument("--clips", type=int, default=9, help="with --report: clips per set")
-    p.add_argument("--tracker", choices=("plain", "zoom"), default="plain",
-                   help="with --report: plain (the kiosk's landmarker at 640 wide, default) or zoom "
-                        "(with the experimental small-hand finder)")
+    p.add_argument("--tracker", choices=("plain", "scheduled", "zoom"), default="plain",
+                   help="with --report: plain (the kiosk's landmarker at 640 wide, default), scheduled "
+                        "(one followed hand a frame, detection every third) or zoom (the small-hand finder)")
     p.add_argument("--no-signers", action="store_true", help="with --report: leave out the signer negatives")
     p.add_argument("--details", action="store_true", help="with --report: list every clip that went wrong")
     p.add_argument("--labelled", action="store_true",
@@ -122,25 +125,27 @@ def _report(args) -> int:
 
     try:
         sets = tuning_eval.parse_sets(args.sets)
+        seeds = tuning_eval.parse_seeds(args.seeds) if args.seeds is not None else [args.seed]
     except ValueError as e:
         raise UserError(str(e)) from None
     if args.clips <= 0:
         raise UserError("--clips must be a positive number")
     t0 = time.perf_counter()
-    tracked = tuning_eval.track_sets(sets, [args.seed], args.clips, media, args.tracker,
+    tracked = tuning_eval.track_sets(sets, seeds, args.clips, media, args.tracker,
                                      signers=not args.no_signers, workers=max(args.workers, 1))
     rep = tuning_eval.report(tracked)
     log.info("report: %d clips in %.0f s (tracked landmarks cached in %s)",
              sum(len(v) for v in tracked.values()), time.perf_counter() - t0, tuning_eval.cache_dir())
     if args.json:
-        out = {"seed": args.seed, "tracker": args.tracker, "sets": {}}
+        out = {"seed": seeds[0], "seeds": seeds, "tracker": args.tracker, "sets": {}}
         for s, row in rep.items():
             row = dict(row)
             row["per_clip"] = [r.to_dict() for r in row["per_clip"]]
             out["sets"][s] = row
         print(json.dumps(out))
     else:
-        print(f"seed {args.seed}, tracker {args.tracker}, {args.clips} clips per set")
+        print(f"seed{'s' * (len(seeds) > 1)} {','.join(map(str, seeds))}, tracker {args.tracker}, "
+              f"{args.clips} clips per set and seed")
         print(tuning_eval.format_table(rep, details=args.details))
     return 0
 

@@ -32,8 +32,29 @@ class HandPatch:
     palm_width: float  # pixels in the crop
 
 
-def cut_hand(still: np.ndarray, hand: HandObservation) -> HandPatch:
-    """Cuts the hand out of a photo: convex hull of its landmarks, grown to cover the fingers."""
+FINGERS = ((1, 2, 3, 4), (5, 6, 7, 8), (9, 10, 11, 12), (13, 14, 15, 16), (17, 18, 19, 20))
+
+
+def _outline_mask(shape: tuple[int, int], pts: np.ndarray, pw: float) -> np.ndarray:
+    """The hand's own shape: the palm polygon and each finger as a thick stroke along its bones
+    (round ends reach past the tip landmarks), so little of the photo's background comes along."""
+    mask = np.zeros(shape, np.uint8)
+    palm = pts[[0, 1, 2, 5, 9, 13, 17]].astype(np.int32)
+    cv2.fillConvexPoly(mask, cv2.convexHull(palm), 255)
+    for i, chain in enumerate(FINGERS):
+        width = max(int(round((0.34 if i == 0 else 0.28) * pw)), 2)  # a finger is about 0.25 palm wide
+        for a, b in zip(chain[:-1], chain[1:], strict=True):
+            p, q = tuple(int(v) for v in pts[a]), tuple(int(v) for v in pts[b])
+            cv2.line(mask, p, q, 255, width, cv2.LINE_AA)
+    grow = max(int(0.03 * pw), 1)
+    return cv2.dilate(mask, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * grow + 1, 2 * grow + 1)))
+
+
+def cut_hand(still: np.ndarray, hand: HandObservation, outline: bool = False) -> HandPatch:
+    """Cuts the hand out of a photo: the convex hull of its landmarks grown to cover the fingers
+    (the labelled set's clips), or with `outline` the hand's own shape (the generated sets: the
+    hull brings a blob of the photo's background along, between and around the fingers, which
+    the palm detector then has to see the hand on)."""
     px = hand.pixels
     pw = hand.palm_width
     pad = int(math.ceil(0.9 * pw))
@@ -42,11 +63,15 @@ def cut_hand(still: np.ndarray, hand: HandObservation) -> HandPatch:
     x1, y1 = min(int(px[:, 0].max()) + pad, w), min(int(px[:, 1].max()) + pad, h)
     crop = still[y0:y1, x0:x1].copy()
     pts = px - [x0, y0]
-    mask = np.zeros(crop.shape[:2], np.uint8)
-    cv2.fillConvexPoly(mask, cv2.convexHull(pts.astype(np.int32)), 255)
-    grow = max(int(0.3 * pw), 1)
-    mask = cv2.dilate(mask, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * grow + 1, 2 * grow + 1)))
-    blur = max(int(0.15 * pw) | 1, 3)
+    if outline:
+        mask = _outline_mask(crop.shape[:2], pts, pw)
+        blur = max(int(0.06 * pw) | 1, 3)
+    else:
+        mask = np.zeros(crop.shape[:2], np.uint8)
+        cv2.fillConvexPoly(mask, cv2.convexHull(pts.astype(np.int32)), 255)
+        grow = max(int(0.3 * pw), 1)
+        mask = cv2.dilate(mask, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * grow + 1, 2 * grow + 1)))
+        blur = max(int(0.15 * pw) | 1, 3)
     alpha = cv2.GaussianBlur(mask, (blur, blur), 0).astype(np.float32) / 255.0
     return HandPatch(crop, alpha, hand.palm_center_px - [x0, y0], px[0] - [x0, y0], pw)
 

@@ -26,7 +26,7 @@ from gestures.types import HandObservation
 
 log = logging.getLogger(__name__)
 
-CACHE_VERSION = "2"
+CACHE_VERSION = "3"  # 3: the generated hands cut out along their outline
 FPS = 30.0
 # plain: MediaPipe's landmarker on a 640-wide picture; scheduled: our own detection schedule
 # (gestures.scheduled) on the same picture; zoom: the plain one plus the small-hand finder
@@ -153,7 +153,7 @@ def _patch(media: Path, still: str):
             raise RuntimeError(f"no hand found in still {still}")
         h = max(found, key=lambda o: o.palm_width)
         path.write_text(json.dumps(h.to_dict()))
-    return synth.cut_hand(img, h)
+    return synth.cut_hand(img, h, outline=True)
 
 
 def _kinds(tracker_kind: str) -> list[str]:
@@ -282,9 +282,12 @@ def set_summary(results: list[ClipResult], ms: list[float], cpu_ms: list[float] 
         row[g] = {k: s[g][k] for k in ("tp", "fp", "fn", "precision", "recall")}
         row[g]["latency_median_s"] = round(float(np.median(lat)), 3) if lat else None
     a = np.array(ms) if ms else np.zeros(1)
+    c = np.array(cpu_ms) if cpu_ms else None
     row["tracker_ms"] = {"mean": round(float(a.mean()), 1), "p95": round(float(np.percentile(a, 95)), 1),
                          "max": round(float(a.max()), 1),
-                         "cpu_mean": round(float(np.mean(cpu_ms)), 1) if cpu_ms else None}
+                         "cpu_mean": round(float(c.mean()), 1) if c is not None else None,
+                         "cpu_p95": round(float(np.percentile(c, 95)), 1) if c is not None else None,
+                         "cpu_max": round(float(c.max()), 1) if c is not None else None}
     return row
 
 
@@ -302,8 +305,9 @@ def report(tracked: dict[str, list[Tracked]], cfg: GestureConfig = DEFAULT) -> d
 def format_table(rep: dict, details: bool = False) -> str:
     f = lambda v: "  n/a" if v is None else f"{v:5.2f}"  # noqa: E731
     lines = ["| set | clips | wave P / R | push P / R | false events | signers: false (per min) "
-             "| wave / push latency s (median) | tracker ms mean / p95 / max (CPU mean) |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| wave / push latency s (median) | tracker wall ms mean / p95 / max "
+             "| CPU ms mean / p95 / max |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for s, r in rep.items():
         w, p, ms = r["wave"], r["push"], r["tracker_ms"]
         sig = f"{r['signer_false']} in {r['signer_minutes']:.1f} min ({r['signer_false_per_min']})" \
@@ -311,7 +315,8 @@ def format_table(rep: dict, details: bool = False) -> str:
         lines.append(f"| {s} | {r['clips']} | {f(w['precision'])} / {f(w['recall'])} | "
                      f"{f(p['precision'])} / {f(p['recall'])} | {r['false_events']} | {sig} | "
                      f"{f(w['latency_median_s'])} / {f(p['latency_median_s'])} | "
-                     f"{ms['mean']} / {ms['p95']} / {ms['max']} ({ms['cpu_mean'] or 'n/a'}) |")
+                     f"{ms['mean']} / {ms['p95']} / {ms['max']} | "
+                     f"{ms['cpu_mean'] or 'n/a'} / {ms['cpu_p95'] or 'n/a'} / {ms['cpu_max'] or 'n/a'} |")
     if details:
         for s, r in rep.items():
             for c in r["per_clip"]:

@@ -116,10 +116,13 @@ def test_report_per_set_json(media, tmp_path):
     assert len(list(tmp_path.glob("clip-*.json"))) == 2  # landmarks cached outside the repository
     table = run()  # from the cache this time
     assert table.returncode == 0 and "| near | 1 |" in table.stdout and "| far | 1 |" in table.stdout
+    pooled = run("--seeds", "3", "--json")  # a list of seeds: the same clips for seed 3 alone
+    assert pooled.returncode == 0 and json.loads(pooled.stdout)["seeds"] == [3]
 
 
 @pytest.mark.parametrize("extra, words", [(["--sets", "moon"], "unknown set moon"),
-                                          (["--clips", "0"], "--clips")])
+                                          (["--clips", "0"], "--clips"),
+                                          (["--seeds", "seven"], "--seeds")])
 def test_report_bad_arguments(extra, words):
     r = app("gestures", "--report", *extra)
     assert r.returncode == 2 and r.stderr.strip().splitlines()[-1].startswith("waterdrop: error:")

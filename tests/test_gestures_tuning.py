@@ -127,3 +127,16 @@ def test_a_hand_already_in_view_is_left_as_drawn():
     assert palm == 60.0 and centre == (0.4, 0.5)
     palm, centre = tuning.in_view(synth.wave(1.5, amp=1.3), 3.0, 170.0, (0.3, 0.5), (640, 480))
     assert palm < 170.0 and centre[0] > 0.3  # shrunk to fit the swing, moved off the edge
+
+
+def test_outline_cut_keeps_the_hand_and_less_of_the_photo():
+    from gestures_hands import hand
+
+    h = hand(320, 300, 80)
+    still = np.zeros((480, 640, 3), np.uint8)
+    hull, outline = synth.cut_hand(still, h), synth.cut_hand(still, h, outline=True)
+    pts = (h.pixels - (h.pixels.min(axis=0) - np.ceil(0.9 * 80)).clip(0)).astype(int)
+    assert all(outline.alpha[y, x] > 0.9 for x, y in pts)  # every landmark inside the hand's shape
+    # between the fingers and around the hand the photo's background stays behind
+    assert outline.alpha.sum() < 0.75 * hull.alpha.sum()  # 0.66 for this hand
+    assert np.allclose(outline.palm, hull.palm) and outline.palm_width == hull.palm_width
