@@ -80,14 +80,14 @@ def _run_substeps(fluid, count: int) -> int:
 
 def run(particle_counts=(1000, 5000, 10000, 20000), steps: int = 100, render: bool = True,
         peer: bool = True, progress=None, throughput_counts=(5000, 10000, 20000),
-        sim_seconds: float = 0.5) -> dict:
+        sim_seconds: float = 0.5, solvers=("wcsph", "dfsph")) -> dict:
     from app import throughput
     from sim import backend
 
     name = backend.init()
     out: dict = {"backend": name, "device": backend.device(), "sim": [], "render": [], "peer": None,
                  "throughput": [], "peer_dfsph": None}
-    out["throughput"] = throughput.rows(throughput_counts, sim_seconds)
+    out["throughput"] = throughput.rows(throughput_counts, sim_seconds, solvers)
     if peer and out["throughput"]:
         out["peer_dfsph"] = throughput.peer_row(out["throughput"], sim_seconds)
     for n in particle_counts:

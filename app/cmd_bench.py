@@ -19,7 +19,19 @@ def register(sub) -> None:
                    help="comma-separated counts for the simulated-seconds rows (empty: none)")
     p.add_argument("--sim-seconds", type=float, default=0.5,
                    help="simulated time per simulated-seconds row")
+    p.add_argument("--solvers", default="wcsph,dfsph",
+                   help="comma-separated time-step schemes for the simulated-seconds rows")
     p.set_defaults(func=_run)
+
+
+def _solvers(text: str) -> tuple[str, ...]:
+    from sim.config import SOLVERS
+
+    names = tuple(x.strip() for x in text.split(",") if x.strip())
+    bad = [x for x in names if x not in SOLVERS]
+    if not names or bad:
+        raise UserError(f"--solvers: expected some of {', '.join(SOLVERS)}, got {text!r}")
+    return names
 
 
 def _run(args) -> int:
@@ -39,7 +51,8 @@ def _run(args) -> int:
     if not (args.sim_seconds > 0 and args.sim_seconds < 1e4):
         raise UserError(f"--sim-seconds: expected a time > 0, got {args.sim_seconds}")
     result = bench.run(counts, args.steps, render=not args.no_render, peer=not args.no_peer,
-                       throughput_counts=tcounts, sim_seconds=args.sim_seconds)
+                       throughput_counts=tcounts, sim_seconds=args.sim_seconds,
+                       solvers=_solvers(args.solvers))
     if args.json:
         print(json.dumps(result))
         return 0

@@ -25,16 +25,29 @@ ever raises k, which converges at 1 but leaves every overshoot in place, e.g. a 
 bounces on the floor). Damping the retreat more than the advance keeps that mode down; against
 a single 0.5, at 10k particles, the dam-break block takes 3.3 iterations a substep instead of
 4.8 and the dragged glass 11.9 instead of 17.5 (a settled column 41 a frame instead of 65), at
-lower peak density errors. 0.8 of the last step's k warm starts the next (0.9 or the full value
-overshoot: a settled column keeps moving, at a third more pressure on the floor).
+lower peak density errors. Jacobi leaves the smooth part of the error (a whole layer a little
+too dense) for last, shrinking it by a few per cent an iteration; a momentum term (heavy ball)
+carries half of each particle's last step into the next, which speeds that part up: the dragged
+glass takes 7.7-9.6 iterations a substep instead of 11.9-16.2 at 5k-20k particles, the block
+3.1-3.6 instead of 3.9-4.4, at lower peak density errors, and a settled column 28 a frame
+instead of 41. Only in the bulk (at least BULK_SHARE of a resting lattice's neighbours) and only
+while the step keeps its direction: where one step nearly settles the residual, or the walls'
+collision clips it, momentum overshoots (a lone particle on the floor bounced to 2.8 cm).
+0.8 of the last step's k warm starts the next (0.9 or the full value overshoot: a settled
+column keeps moving, at a third more pressure on the floor).
 The warm start's velocity change is summed in the factor pass, which visits the neighbours
-anyway, so a solve's start is one residual loop. The error is the mean (and the peak: a mean
-alone lets a small scene's floor layer fall while the bulk is exact) of the complementarity
-residual over rho0 (|s_i| where k_i > 0, a warm start that pushes too hard counts; max(s_i, 0)
-where k_i = 0), summed in blocks and returned by the kernel, so an iteration is one launch and
-one small read.
+anyway, so a solve's start is one residual loop. An iteration is two parallel loops: the kick
+(the proposed change of k applied, its velocity change) and the residual, which also proposes
+the next change of k (from the particle's own values only) and sums the error in blocks. The
+error is the mean (and the peak: a mean alone lets a small scene's floor layer fall while the
+bulk is exact) of the complementarity residual over rho0 (|s_i| where k_i > 0, a warm start
+that pushes too hard counts; max(s_i, 0) where k_i = 0), returned by the kernel, so an
+iteration is one launch and one small read.
 """
 
+import math
+
+import numpy as np
 import taichi as ti
 
 vec3 = ti.math.vec3
@@ -43,6 +56,18 @@ BLOCK = 256
 RELAX_UP = 0.8
 RELAX_DOWN = 0.4
 WARM = 0.8
+# the share of the last Jacobi step carried into the next, and where: particles with at least
+# this share of a resting lattice's neighbours (see above)
+MOMENTUM = 0.5
+BULK_SHARE = 0.6
+
+
+def lattice_neighbours(spacing: float, h: float) -> int:
+    """Neighbours (0 < r < h) of a particle inside a resting cubic lattice of the spacing."""
+    m = int(h / spacing) + 1
+    a = np.arange(-m, m + 1) * spacing
+    r2 = a[:, None, None] ** 2 + a[None, :, None] ** 2 + a[None, None, :] ** 2
+    return int(((r2 > 0) & (r2 < h * h * (1 - 1e-9))).sum())  # not those at h itself
 
 
 @ti.data_oriented
@@ -53,8 +78,7 @@ class Solve:
         cap = particles.capacity
         self.warm = warm
         self.k = ti.field(ti.f32, shape=cap)  # accumulated stiffness, warm start of the next step
-        self.dk = ti.field(ti.f32, shape=cap)  # this iteration's change of k
-        self.s = ti.field(ti.f32, shape=cap)  # residual
+        self.dk = ti.field(ti.f32, shape=cap)  # the next Jacobi step's change of k
         particles.keep(self.k)
 
 
@@ -83,6 +107,7 @@ class Projection:
         self.err = ti.Vector.field(2, ti.f32, shape=())  # mean, peak (fractions of rho0)
         # below this the factor's denominator means an isolated particle: no pressure on it
         m_grad = P.mass * abs(P.c_spiky) * (0.5 * P.h) ** 2
+        self.bulk_neighbours = math.ceil(BULK_SHARE * lattice_neighbours(P.spacing, P.h))
         self.denominator_floor = 1e-4 * m_grad * m_grad
 
     # --- per step, after the density pass ---------------------------------------------------------
@@ -197,25 +222,17 @@ class Projection:
         ti.loop_config(serialize=ti.static(P.serial_heavy if density and self.W.active else P.serial_light))
         for i in range(n):
             sv.k[i] = sv.warm * ti.max(sv.k[i], 0.0)
+            sv.dk[i] = 0.0  # no step before the first: no momentum
             self._move(i, P.v[i] - dt * sv.warm_a[i], dt, density)
 
     @ti.func
-    def _step_k(self, sv: ti.template(), n, dt):
-        inv_dt2 = 1.0 / (dt * dt)
-        ti.loop_config(serialize=self.P.serial_light)
-        for i in range(n):
-            k_old = sv.k[i]
-            si = sv.s[i]
-            k = ti.max(k_old + ti.select(si > 0.0, RELAX_UP, RELAX_DOWN) * self.alpha[i] * si * inv_dt2, 0.0)
-            sv.k[i] = k
-            sv.dk[i] = k - k_old
-
-    @ti.func
     def _kick(self, sv: ti.template(), n, dt, density: ti.template()):
+        """Apply the step the residual loop proposed: k += dk, its velocity change."""
         P = self.P
         ti.loop_config(serialize=P.serial_heavy)
         for i in range(n):
             ki = sv.dk[i]
+            sv.k[i] += ki  # own value only: the neighbours' dk is read, never their k
             a = vec3(0.0)
             for k in range(P.grid.nnbr[i]):
                 a += (ki + sv.dk[P.grid.nbr[i, k]]) * self.mgw[i, k]
@@ -236,32 +253,38 @@ class Projection:
 
     @ti.func
     def _residual(self, sv: ti.template(), n, dt, density: ti.template()):
+        """The residual, the next Jacobi step's change of k (applied by _kick if the solve goes
+        on) and each block's error, in one parallel loop over blocks of particles."""
         P = self.P
-        ti.loop_config(serialize=P.serial_heavy)
-        for i in range(n):
-            vi = P.v[i]
-            d = 0.0
-            for k in range(P.grid.nnbr[i]):
-                d += (vi - P.v[P.grid.nbr[i, k]]).dot(self.mgw[i, k])
-            if ti.static(self.W.active):
-                d += (vi - self.wall_v[i]).dot(self.wall_g[i])
-            s = dt * d
-            if ti.static(density):
-                s += P.rho[i] - P.rho0
-            sv.s[i] = s
+        inv_dt2 = 1.0 / (dt * dt)
         nb = (n + BLOCK - 1) // BLOCK
-        ti.loop_config(serialize=P.serial_light)
+        ti.loop_config(serialize=P.serial_heavy)
         for b in range(nb):
             e = 0.0
             peak = 0.0
             for i in range(b * BLOCK, ti.min(n, (b + 1) * BLOCK)):
+                vi = P.v[i]
+                d = 0.0
+                for k in range(P.grid.nnbr[i]):
+                    d += (vi - P.v[P.grid.nbr[i, k]]).dot(self.mgw[i, k])
+                if ti.static(self.W.active):
+                    d += (vi - self.wall_v[i]).dot(self.wall_g[i])
+                s = dt * d
+                if ti.static(density):
+                    s += P.rho[i] - P.rho0
+                ki = sv.k[i]
+                ai = self.alpha[i]
+                step = ti.select(s > 0.0, RELAX_UP, RELAX_DOWN) * ai * s * inv_dt2
+                # momentum: in the bulk, while the step keeps its direction (see above)
+                last = sv.dk[i]
+                step += ti.select(step * last > 0.0 and P.grid.nnbr[i] >= self.bulk_neighbours,
+                                  MOMENTUM * last, 0.0)
+                sv.dk[i] = ti.max(ki + step, 0.0) - ki
                 # an isolated particle (no factor) has nothing to push on: not an error; one
                 # that pushes (k > 0) should sit at the target from both sides, one that does
                 # not only from above
-                if self.alpha[i] > 0.0:
-                    r = sv.s[i]
-                    if sv.k[i] <= 0.0:
-                        r = ti.max(r, 0.0)
+                if ai > 0.0:
+                    r = ti.select(ki <= 0.0, ti.max(s, 0.0), s)
                     e += ti.abs(r)
                     peak = ti.max(peak, ti.abs(r))
             self.block_err[b] = ti.math.vec2(e, peak)
@@ -292,8 +315,8 @@ class Projection:
     @ti.kernel
     def iterate(self, sv: ti.template(), n: ti.i32, dt: ti.f32, density: ti.template(), tol: ti.f32,
                 peak_tol: ti.f32) -> ti.f32:
-        """One Jacobi step: new stiffness values, their velocity change, the new residual."""
-        self._step_k(sv, n, dt)
+        """One Jacobi step: the proposed stiffness change applied, its velocity change, the new
+        residual (and the next step's proposal)."""
         self._kick(sv, n, dt, density)
         self._residual(sv, n, dt, density)
         self._error(n)

@@ -38,3 +38,10 @@ def test_bench_rejects_bad_counts():
                          capture_output=True, text=True, timeout=60)
     assert out.returncode != 0
     assert out.stderr.strip().count("\n") == 0 and "--throughput-particles" in out.stderr
+
+
+def test_bench_rejects_an_unknown_solver():
+    out = subprocess.run([sys.executable, "-m", "app", "bench", "--solvers", "dfsph,sph"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode != 0
+    assert out.stderr.strip().count("\n") == 0 and "--solvers" in out.stderr and "'dfsph,sph'" in out.stderr
