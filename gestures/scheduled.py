@@ -13,7 +13,8 @@ HandLandmarkCpu subgraphs, full models) and the schedule is ours:
 - every `extra_every`-th frame runs one more model: the palm detector (new hands away from the
   tracked ones become secondaries), or, on alternate turns, the landmark model on one secondary
   (round-robin, the newest first) — a secondary that then scores `TAKEOVER` x the primary
-  becomes the primary;
+  becomes the primary (an open hand over a fist as soon as it scores more; a fist never over
+  an open hand);
 - while no hand is tracked the detector runs on every frame (a hand that comes in is found at
   once, the same cost as MediaPipe's loop then).
 
@@ -163,11 +164,11 @@ class ScheduledTracker:
 
     def __init__(self, extra_every: int = 3, detect_turns: int = 2, main_width: int = 640,
                  tile_frac: float = 0.5, min_detection: float = 0.5, min_presence: float = 0.5,
-                 models=None) -> None:
+                 settle: int = 3, models=None) -> None:
         self._models = models if models is not None else MediaPipeModels(min_detection, min_presence)
         self.api = "scheduled"
         self.extra_every, self.detect_turns = max(1, int(extra_every)), max(1, int(detect_turns))
-        self.main_width, self.tile_frac = main_width, tile_frac
+        self.main_width, self.tile_frac, self.settle = main_width, tile_frac, settle
         self._looks = 0
         self._primary: _Track | None = None
         self._secondary: list[_Track] = []
@@ -211,12 +212,33 @@ class ScheduledTracker:
                 self._promote()
             if self._primary is None:
                 return False
-            hand, roi = self._landmarks(pic, self._primary.roi)
-            if hand is not None:
-                self._primary.hand, self._primary.roi = hand, roi
+            if self._refresh(pic, self._primary):
                 return True
             self._primary = None
         return False
+
+    def _refresh(self, pic: _Picture, tr: _Track) -> bool:
+        """The landmark model on a track's square; a hand just detected gets up to `settle`
+        more runs on its own square in the same frame, until its size holds within 8 %. (The
+        first landmarks from a detection's square come out as small as 0.45-0.55 of the hand
+        and grow to its size over 3-6 frames, which looked like a push: a false push 0.3 s after
+        a 93 px hand was found at 50 px, a push missed under the guard against it.)"""
+        fresh = tr.hand is None
+        hand, roi = self._landmarks(pic, tr.roi)
+        for _ in range(self.settle if fresh else 0):
+            if hand is None:
+                break
+            again, roi2 = self._landmarks(pic, roi)
+            if again is None:
+                break
+            grew = again.palm_width / hand.palm_width
+            hand, roi = again, roi2
+            if abs(grew - 1.0) < 0.08:
+                break
+        if hand is None:
+            return False
+        tr.hand, tr.roi = hand, roi
+        return True
 
     def _extra(self, pic: _Picture) -> list[HandObservation]:
         """One more model run: the palm detector, or (on alternate turns) one secondary."""
@@ -225,8 +247,7 @@ class ScheduledTracker:
             self._detect(pic)
             return []
         tr = self._secondary.pop(0)
-        tr.hand, tr.roi = self._landmarks(pic, tr.roi)
-        if tr.hand is None:
+        if not self._refresh(pic, tr):
             return []
         self._secondary.append(tr)  # refreshed: to the back of the queue
         return [tr.hand]
@@ -244,7 +265,11 @@ class ScheduledTracker:
                 self._secondary.remove(tr)  # the same hand found twice
                 continue
             keep.append(h)
-            if score(h) > TAKEOVER * score(p.hand):
+            # a fist cannot gesture: an open hand that outscores it takes over without the margin,
+            # and a fist never takes over from an open hand (as in the interaction's choice; a
+            # bystander's raised fist took the place of a waving hand)
+            margin = 1.0 if h.is_open and not p.hand.is_open else TAKEOVER
+            if (h.is_open or not p.hand.is_open) and score(h) > margin * score(p.hand):
                 self._secondary.remove(tr)
                 self._secondary.insert(0, p)
                 self._primary = p = tr

@@ -117,3 +117,39 @@ def test_a_wide_picture_is_searched_tile_by_tile_as_well():
         models.frame = i
         tr.observe_image(np.zeros((720, 1280, 3), np.uint8), i / 30.0)
     assert (360, 640) in tiles_seen and (360, 360) in tiles_seen  # the whole picture, then tiles
+
+
+def test_an_open_hand_takes_over_from_a_fist_it_outscores():
+    class Fists(FakeModels):  # the first hand is a closed fist
+        def landmarks(self, rgb, roi, size):
+            h, nxt = super().landmarks(rgb, roi, size)
+            if h is not None and abs(h.palm_width - 58) < 3:
+                h = hand(h.palm_center_px[0], h.palm_center_px[1], 58, open_=False)
+            return h, nxt
+
+    models = Fists(lambda i: [(150, 200, 58)] + ([(400, 220, 40)] if i >= 10 else []))
+    tr = ScheduledTracker(models=models)
+    out = []
+    for i in range(40):
+        models.frame = i
+        out.append(tr.observe_image(np.zeros((480, 640, 3), np.uint8), i / 30.0))
+    assert not out[5][0].is_open
+    assert all(hs[0].is_open and abs(hs[0].palm_width - 40) < 3 for hs in out[25:])  # 40 > 0.6 x 58
+
+
+def test_a_fist_never_takes_over_from_an_open_hand():
+    class Fist(FakeModels):  # the second hand, twice as large, is a closed fist
+        def landmarks(self, rgb, roi, size):
+            h, nxt = super().landmarks(rgb, roi, size)
+            if h is not None and abs(h.palm_width - 80) < 3:
+                h = hand(h.palm_center_px[0], h.palm_center_px[1], 80, open_=False)
+            return h, nxt
+
+    models = Fist(lambda i: [(400, 220, 40)] + ([(150, 200, 80)] if i >= 10 else []))
+    tr = ScheduledTracker(models=models)
+    out = []
+    for i in range(40):
+        models.frame = i
+        out.append(tr.observe_image(np.zeros((480, 640, 3), np.uint8), i / 30.0))
+    assert any(len(hs) == 2 for hs in out[10:])  # the fist is found ...
+    assert all(hs[0].is_open and abs(hs[0].palm_width - 40) < 3 for hs in out)  # ... and stays secondary
