@@ -18,6 +18,7 @@ EOS_KINDS = ("linear", "tait")
 CONTAINER_KINDS = ("glass", "box", "none")
 SURFACE_TENSION_MODELS = ("csf", "mean_curvature", "paper")
 SOLVERS = ("wcsph", "dfsph")
+DENSITY_KINDS = ("summation", "continuity")
 
 
 @dataclass
@@ -63,6 +64,10 @@ class PhysicsConfig:
     # plus the n . grad|grad rho| / |grad rho| it leaves out
     surface_tension_model: str = "csf"
     solver: str = "wcsph"  # the time-step scheme (sim/schemes)
+    # WCSPH's density: "continuity" (integrated from the velocity field with delta-SPH diffusion of
+    # this strength; sim/continuity.py) or "summation" (sum_j m W_ij each step, as DFSPH always)
+    density: str = "continuity"
+    density_diffusion: float = 0.1
     # DFSPH (sim/schemes/dfsph.py): the solves stop at a mean density error (fraction of rho0)
     # and a mean density change per step (dt |D rho / Dt| / rho0) below these, or at the cap
     density_tolerance: float = 0.0005
@@ -150,7 +155,7 @@ def _read_physics(cfg: PhysicsConfig, s: dict) -> None:
                     "max_substeps", "clamp_negative_pressure", "external_force", "deterministic",
                     "max_neighbours", "accepted_density_error", "artificial_viscosity",
                     "surface_tension_model", "solver", "density_tolerance", "divergence_tolerance",
-                    "max_iterations", "velocity_cfl", "dt_min", "dt_max"})
+                    "max_iterations", "velocity_cfl", "dt_min", "dt_max", "density", "density_diffusion"})
     cfg.pressure = _choice(s, p, "pressure", cfg.pressure, PRESSURE_FORMS)
     cfg.eos = _choice(s, p, "eos", cfg.eos, EOS_KINDS)
     cfg.stiffness = _num(s, p, "stiffness", cfg.stiffness, 0.0, lo_open=True)
@@ -162,6 +167,13 @@ def _read_physics(cfg: PhysicsConfig, s: dict) -> None:
     cfg.surface_tension_model = _choice(s, p, "surface_tension_model", cfg.surface_tension_model,
                                         SURFACE_TENSION_MODELS)
     cfg.solver = _choice(s, p, "solver", cfg.solver, SOLVERS)
+    cfg.density = _choice(s, p, "density", cfg.density, DENSITY_KINDS)
+    cfg.density_diffusion = _num(s, p, "density_diffusion", cfg.density_diffusion, 0.0, 1.0)
+    if cfg.solver != "wcsph":
+        if s.get("density") == "continuity":
+            raise ConfigError("physics.density: \"continuity\" is for physics.solver = \"wcsph\" (DFSPH "
+                              "solves for the summed density)")
+        cfg.density = "summation"
     _read_dfsph(cfg, s)
     cfg.surface_threshold = _num(s, p, "surface_threshold", cfg.surface_threshold, 0.0)
     cfg.xsph = _num(s, p, "xsph", cfg.xsph, 0.0, 1.0)

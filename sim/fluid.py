@@ -54,10 +54,17 @@ class Fluid:
         self.steps = 0
         self._last = {"substeps": 0, "dt": 0.0, "dt_limit": "none"}
 
-    def set_particles(self, positions: np.ndarray, velocities: np.ndarray | None = None) -> None:
-        """Replace the particles (at most the scene's count), e.g. for tests and validation."""
+    def set_particles(self, positions: np.ndarray, velocities: np.ndarray | None = None,
+                      densities: np.ndarray | None = None) -> None:
+        """Replace the particles (at most the scene's count), e.g. for tests and validation.
+
+        densities (a state's own) carry on a continuity density (physics.density); without them
+        it starts from the summed density, at least the rest density."""
         x = np.asarray(positions, np.float32).reshape(-1, 3)
         v = np.zeros_like(x) if velocities is None else np.asarray(velocities, np.float32).reshape(-1, 3)
+        rho = None if densities is None else np.asarray(densities, np.float32).reshape(-1)
+        if rho is not None and (len(rho) != len(x) or not (np.isfinite(rho).all() and (rho > 0).all())):
+            raise ValueError("set_particles: densities must be one finite, positive value per particle")
         if len(x) > self.capacity:
             raise ValueError(f"set_particles: {len(x)} particles, the scene holds at most {self.capacity}")
         if len(v) != len(x):
@@ -67,7 +74,7 @@ class Fluid:
         if len(x) > 1 and len(np.unique(x, axis=0)) < len(x):
             raise ValueError("set_particles: two or more particles share one position; SPH needs them apart")
         self.n = len(x)
-        self.solver.load(x, v)
+        self.solver.load(x, v, rho)
         self.solver.set_container(self._pos, self._yaw, self._pos, self._yaw, 0.0)
         self._vmax = float(np.sqrt((v.astype(np.float64) ** 2).sum(1).max())) if len(v) else 0.0
         self._amax = float(np.linalg.norm(self.cfg.gravity))

@@ -104,7 +104,8 @@ class Solver:
             if hasattr(u, "control"):
                 u.control(c)
 
-    def load(self, positions: np.ndarray, velocities: np.ndarray) -> None:
+    def load(self, positions: np.ndarray, velocities: np.ndarray,
+             densities: np.ndarray | None = None) -> None:
         P, cap, n = self.P, self.P.capacity, len(positions)
         x = np.zeros((cap, 3), np.float32)
         v = np.zeros((cap, 3), np.float32)
@@ -114,3 +115,5 @@ class Solver:
         P.v.from_numpy(v)
         P.ids.from_numpy(np.arange(cap, dtype=np.int32))
         P.acc.from_numpy(np.zeros((cap, 3), np.float32))
+        if hasattr(self.scheme, "load_densities"):  # a scheme that carries densities
+            self.scheme.load_densities(densities)

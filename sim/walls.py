@@ -2,8 +2,8 @@
 
 The walls act on the fluid three ways:
 - density: a particle within h of a wall gets the solid's share rho0 S(x) of its kernel (tables in
-  sim/wall_tables.py, so the glass's curvature and the box's edges and corners are exact), scaled
-  once so that the first lattice layer at rest sits at the rest density;
+  sim/wall_tables.py: wall particles continuing the resting lattice, so that a lattice at rest is
+  at the rest density in every layer, edge and corner; the glass's curvature to first order);
 - pressure: mirror wall particles carry the pressure extrapolated from the particle,
   p_b = p_i + rho_i (g - a_wall) . (x_b - x_i) (Adami, Hu & Adams 2012), so a column at rest
   carries its weight at rho0 g H down to the floor; `pressure_accel` gives that force;
@@ -17,7 +17,6 @@ import taichi as ti
 
 from sim import wall_tables
 from sim.config import PhysicsConfig
-from sim.kernels import half_lattice_density_sum, lattice_density_sum
 
 vec3 = ti.math.vec3
 SURFACES = {"glass": 2, "box": 6, "none": 0}
@@ -42,10 +41,6 @@ class Walls:
         self.friction = c.friction
         self.margin = 0.05 * cfg.spacing
         self.rho0 = cfg.rest_density
-        # the first layer of a resting lattice (half a spacing from the wall) at the rest density
-        mass = cfg.rest_density / lattice_density_sum(cfg.spacing, cfg.h)
-        missing = 1.0 - mass * half_lattice_density_sum(cfg.spacing, cfg.h) / cfg.rest_density
-        self.share_scale = max(0.0, missing / wall_tables.plane_share(0.5 * cfg.spacing / cfg.h, cfg.h))
         table = self._table(cfg)
         self.dims = table.shape[:3]
         self.table = ti.field(ti.f32, shape=table.shape)
@@ -207,11 +202,11 @@ class Walls:
 
     @ti.func
     def share(self, xw) -> ti.f32:
-        """Density share S(x), scaled (0 away from the walls)."""
+        """Density share S(x) (0 away from the walls)."""
         s = 0.0
         uvw, _ax = self._frame(xw)
         if self._in_reach(uvw):
-            s = self.share_scale * self._lookup(uvw, 0)
+            s = self._lookup(uvw, 0)
         return s
 
     @ti.func
@@ -239,8 +234,8 @@ class Walls:
                 mq[l] += self._lookup(uvw, 4 + 3 * k + l) * q[k]
             f = (pi + pw) * g + rhoi * mq
             # free-slip walls push along their normals only: drop the axes whose wall is out of
-            # reach (there M's along-the-wall part would carry weight that the fluid's own
-            # disordered neighbours already carry)
+            # reach (a side wall's part along itself would carry some of the column's weight,
+            # which then no longer reaches the floor)
             for k in ti.static(range(3)):
                 if uvw[k] >= 1.0 or (ti.static(self.kind == "glass" and k == 2)):
                     f[k] = 0.0

@@ -59,3 +59,22 @@ def test_dfsph_errors_name_the_key(physics, key):
     with pytest.raises(ConfigError) as e:
         PhysicsConfig.from_scene({"physics": physics})
     assert str(e.value).startswith(key)
+
+
+def test_density_keys():
+    assert PhysicsConfig.from_scene({}).density == "continuity"  # WCSPH's default
+    summed = PhysicsConfig.from_scene({"physics": {"density": "summation"}})
+    assert summed.density == "summation"
+    assert PhysicsConfig.from_scene({"physics": {"solver": "dfsph"}}).density == "summation"
+    assert PhysicsConfig.from_scene({"physics": {"density_diffusion": 0.2}}).density_diffusion == 0.2
+
+
+@pytest.mark.parametrize("physics, key", [
+    ({"density": "integrated"}, "physics.density"),
+    ({"density": "continuity", "solver": "dfsph"}, "physics.density"),
+    ({"density_diffusion": -0.1}, "physics.density_diffusion"),
+])
+def test_density_errors_name_the_key(physics, key):
+    with pytest.raises(ConfigError) as e:
+        PhysicsConfig.from_scene({"physics": physics})
+    assert str(e.value).startswith(key)

@@ -74,10 +74,22 @@ def test_a_settled_drop_flags_only_its_surface_shell():
 
 
 def test_a_drops_laplace_pressure_is_2_sigma_over_r():
-    # R = 10 spacings, settled one l = 2 period; measured 1.11 (the paper's force: 8x)
+    # R = 10 spacings, settled one l = 2 period; measured 1.004 on the continuity density (1.11
+    # summed, the skin of the outer layer; the paper's force: 8x)
     from app.validation import laplace_pressure
 
     r = laplace_pressure.run(10, "accurate")
     assert r["status"] == "ok", r.get("reason")
-    assert r["error"] < 0.2
+    assert r["error"] < 0.1
     assert r["spurious_speed_max"] < 0.1  # m/s, in a drop of 1 cm
+
+
+def test_a_settled_column_is_hydrostatic_particle_by_particle():
+    # H = 15 spacings at c = 10 sqrt(g H); measured 0.032 on the continuity density. Summed, the
+    # settled packing's density noise scatters each particle's pressure by 0.13 rho g H.
+    from app.validation import hydrostatic
+
+    r = hydrostatic.run(15, "accurate")
+    assert r["status"] == "ok", r.get("reason")
+    assert r["error"] < 0.06 and r["profile_rel_l2"] < 0.05
+    assert 0.9 < r["bottom_ratio"] < 1.1

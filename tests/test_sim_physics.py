@@ -152,8 +152,10 @@ def test_same_inputs_give_bit_identical_results(solver):
 @SOLVERS
 @pytest.mark.parametrize("model", ["csf", "paper"])
 def test_surface_tension_pulls_a_cube_towards_a_sphere(model, solver):
+    # the paper's force on the paper's summed density
+    density = "summation" if model == "paper" else "continuity" if solver == "wcsph" else "summation"
     scene = free_drop(surface_tension=1.0, viscosity=3.0, clamp_negative_pressure=True,
-                      surface_tension_model=model, solver=solver)
+                      surface_tension_model=model, solver=solver, density=density)
     scene["fluid"].update(velocity=[0, 0, 0], angular_velocity=[0, 0, 0], jitter=0.0)
 
     def corner_ratio(x):

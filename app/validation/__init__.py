@@ -21,4 +21,6 @@ EXTRA_VARIANTS: dict[str, dict] = {
     "paper": {"cases": SURFACE_CASES, "physics": {"surface_tension_model": "paper"},
               "title": "the paper's curvature force, kappa = -lap(rho)/|grad rho|"},
     "dfsph": {"cases": CASES, "physics": {"solver": "dfsph"}, "title": "the DFSPH solver"},
+    "summation": {"cases": CASES, "physics": {"density": "summation"},
+                  "title": "the summed density (the paper's) instead of the continuity density"},
 }

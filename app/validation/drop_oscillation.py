@@ -139,9 +139,9 @@ def analyse(t: np.ndarray, ratio: np.ndarray, omega_theory: float, decay_theory:
     return out
 
 
-def settled(level: int, variant: str) -> tuple[np.ndarray, float]:
-    """Positions of the drop after SETTLE periods with the Laplace case's damping, and the
-    seconds spent advancing."""
+def settled(level: int, variant: str) -> tuple[np.ndarray, np.ndarray, float]:
+    """Positions and densities of the drop after SETTLE periods with the Laplace case's damping
+    (a continuity density carries the settled pressure on), and the seconds spent advancing."""
     import sim
     from app.validation import laplace_pressure
 
@@ -150,21 +150,22 @@ def settled(level: int, variant: str) -> tuple[np.ndarray, float]:
     t0 = time.perf_counter()
     for _ in range(frames):
         fluid.advance(SETTLE * 2 * math.pi / OMEGA_NOMINAL / frames)
-    return fluid.state().positions, time.perf_counter() - t0
+    st = fluid.state()
+    return st.positions, st.densities, time.perf_counter() - t0
 
 
 def run(level: int, variant: str) -> dict:
     sc = scene(level, variant)
     s = sc["fluid"]["spacing"]
     info = {}
-    x_settled, settle_s = settled(level, variant)
+    x_settled, rho_settled, settle_s = settled(level, variant)
 
     def setup(fluid):
         x = x_settled
         r_eff = equivalent_radius(len(x), s)
         w = rayleigh_omega(SIGMA, RHO, r_eff)
         info.update(radius=r_eff, omega=w)
-        fluid.set_particles(x, l2_velocity(x, w, r_eff, AMPLITUDE))
+        fluid.set_particles(x, l2_velocity(x, w, r_eff, AMPLITUDE), rho_settled)
 
     def probe(state):
         return {"t": state.time, "ratio": axis_ratio_y(state.positions)}

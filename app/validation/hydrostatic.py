@@ -5,7 +5,8 @@ the bottom) and Monaghan's artificial viscosity (alpha 0.2) against the ringing,
 60 H / c. Particle pressures and
 heights averaged over the last third are compared with the line; H is the fill height (the
 weight over the base fixes the bottom pressure whatever the compression). The error is the RMS
-deviation over all particles divided by rho0 g H; a line fit gives the slope against -rho0 g.
+deviation over all particles divided by rho0 g H; a line fit gives the slope against -rho0 g,
+and the profile's error (each layer's mean pressure against the line) is reported beside it.
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ def scene(level: int, variant: str) -> dict:
 
 def hydrostatic_error(y: np.ndarray, p: np.ndarray, rho: float, g: float, height: float,
                       layer: float) -> dict:
-    """RMS of p - rho g (height - y) over rho g height, a line fit p = a + b y, and the mean
+    """RMS of p - rho g (height - y) over rho g height, the same for the layers' means (layers one
+    `layer` thick from the lowest particle), a line fit p = a + b y, and the mean
     pressure of the bottom layer (y within layer/2 of the lowest particle) over its reference."""
     y = np.asarray(y, np.float64)
     p = np.asarray(p, np.float64)
@@ -51,8 +53,13 @@ def hydrostatic_error(y: np.ndarray, p: np.ndarray, rho: float, g: float, height
     mid = (y > 0.25 * height) & (y < 0.75 * height)
     b_mid = np.polyfit(y[mid], p[mid], 1)[0] if mid.sum() > 2 else float("nan")
     bottom = y < y.min() + 0.5 * layer
+    bins = np.round((y - y.min()) / layer).astype(int)
+    profile = np.array([np.mean((p - ref)[bins == k]) for k in np.unique(bins)])
     return {
         "rel_l2": float(np.sqrt(np.mean((p - ref) ** 2)) / scale),
+        # the profile p(y): each layer's mean pressure against the line (the particle scatter
+        # within a layer, frozen into a settled disordered packing, left out)
+        "profile_rel_l2": float(np.sqrt(np.mean(profile**2)) / scale),
         "slope_ratio": float(-b / (rho * g)),
         "slope_ratio_bulk": float(-b_mid / (rho * g)),  # middle half: away from floor and surface
         "surface_from_fit": float(-a / b) if b != 0 else None,

@@ -1,11 +1,13 @@
 """Weakly compressible SPH (the paper's scheme, section 3.3): per substep rebuild the grid ->
 density -> pressure from the equation of state -> the units' preparations (e.g. the colour
 gradient) -> all forces -> velocities -> the units' corrections (XSPH) -> positions and collision.
-Explicit: the time step is held to the acoustic CFL, cfl h_s / (c + v_max)."""
+Explicit: the time step is held to the acoustic CFL, cfl h_s / (c + v_max). The density is summed
+each substep, or carried by the continuity equation (physics.density, sim/continuity.py)."""
 
 from __future__ import annotations
 
 from sim.config import PhysicsConfig
+from sim.continuity import ContinuityDensity
 from sim.forces import ForcePass
 from sim.pressure import StatePressure
 from sim.schemes import Passes
@@ -18,13 +20,24 @@ class WCSPH:
         self.forces = ForcePass(particles, [self.pressure, *effects])
         prepare = [(u.phase, u.prepare) for u in effects if hasattr(u, "prepare")]
         correct = [(u.phase, u.correct) for u in effects if hasattr(u, "correct")]
-        density = [("density", particles.density), ("density", self.pressure.eos)]
+        pressure = [("density", self.pressure.eos)]
         if walls.active:
-            density.append(("density", self.pressure.wall_pressure))
-        self.refresh = Passes(density, sort=True)
+            pressure.append(("density", self.pressure.wall_pressure))
+        if cfg.density == "continuity":
+            self.continuity = ContinuityDensity(cfg, particles, walls)
+            start = [("density", particles.density), ("density", self.continuity.start)]
+            density = [("density", self.continuity.update), *pressure]
+            self.refresh = Passes([*start, *pressure], sort=True)
+        else:
+            density = [("density", particles.density), *pressure]
+            self.refresh = Passes(density, sort=True)
         self.stages = [Passes([*density, *prepare, ("forces", self.forces.run), ("integrate", motion.kick),
                                *correct, ("integrate", motion.drift), ("integrate", motion.reduce)],
                               sort=True)]
+
+    def load_densities(self, densities) -> None:
+        if hasattr(self, "continuity"):
+            self.continuity.give(densities)
 
     def dt_limit(self, v_max: float, wall_speed: float) -> tuple[float, str]:
         cfg = self.cfg

@@ -1,0 +1,104 @@
+"""Density from the continuity equation with delta-SPH diffusion (physics.density = "continuity",
+physics.density_diffusion), for the WCSPH scheme.
+
+    D rho_i / Dt = sum_j m (v_i - v_j) . grad W_ij  +  rho0 (v_i - v_wall) . G_i
+                   + delta h c sum_j 2 (rho_ji - rho^H_ji) (x_j - x_i) . grad_i W_ij / (r_ij^2 + 0.01 h^2) V_j
+
+The first sum is the continuity equation in its SPH form (Monaghan 1992); the second is the same
+sum over the container's wall particles (their gradient share G, sim/walls.py). The last is the
+density diffusion of Molteni & Colagrossi (2009, "A simple procedure to improve the pressure
+evaluation in hydrodynamic context using the SPH", Comput. Phys. Commun. 180), applied to the
+density minus its hydrostatic part, rho^H_ji = (rho0 / c^2) g . (x_j - x_i), as Fourtakas et al.
+(2019, "Local uniform stencil (LUST) boundary condition ...", Comput. Fluids 190) do, so that it
+smooths the particle noise without pulling a resting column's density gradient flat.
+
+Why: a summed density reads low wherever the kernel is cut off by a free surface (about 0.65
+rho0 on the outer layer). With surface tension that layer must carry the Laplace pressure, so it
+packs itself denser than the bulk (a "skin"); in a column it leaves the top layers at negative,
+clamped pressure. The continuity density starts at the rest density there and changes only with
+the flow. Initial densities are the summed ones, raised to the rest density where the kernel is
+cut off (a fluid at rest is at its rest density); a particle with no neighbours keeps the rest
+density (or its summed one against a wall), so spray carries no pressure memory.
+"""
+
+import numpy as np
+import taichi as ti
+
+from sim.config import PhysicsConfig
+
+
+@ti.data_oriented
+class ContinuityDensity:
+    phase = "density"
+
+    def __init__(self, cfg: PhysicsConfig, particles, walls):
+        self.P = particles
+        self.W = walls
+        self.rho = ti.field(ti.f32, shape=particles.capacity)  # carried from step to step
+        particles.keep(self.rho)
+        self.delta_hc = cfg.density_diffusion * cfg.h * cfg.sound_speed
+        self.hydro = cfg.rest_density / cfg.stiffness  # rho0 / c^2
+        self.eps = 0.01 * cfg.h * cfg.h
+        self.given = ti.field(ti.i32, shape=())  # 1: start from densities loaded with the particles
+
+    def give(self, densities: np.ndarray | None) -> None:
+        """Densities of the particles being loaded (in their order), or None to start afresh."""
+        self.given[None] = int(densities is not None)
+        if densities is not None:
+            r = np.zeros(self.P.capacity, np.float32)
+            r[: len(densities)] = densities
+            self.rho.from_numpy(r)
+
+    @ti.func
+    def start(self, n, dt):
+        """After a summation pass (Particles.density): the carried density of loaded particles,
+        given or the summed one (at least the rest density: where the kernel is cut off)."""
+        P = self.P
+        ti.loop_config(serialize=P.serial_light)
+        for i in range(n):
+            r = self.rho[i]
+            if self.given[None] == 0:
+                r = ti.max(P.rho[i], P.rho0)
+            self.rho[i] = r
+            P.rho[i] = r
+
+    @ti.func
+    def update(self, n, dt):
+        """Neighbour lists, then rho += dt D rho / Dt into P.rho; copied back in a second loop so
+        every particle reads its neighbours' old values."""
+        P = self.P
+        P.grid.overflow[None] = 0
+        ti.loop_config(serialize=P.serial_heavy)
+        for i in range(n):
+            P.grid.collect(i, P.x)
+            r = self.rho[i] + dt * self.rate(i)
+            if P.grid.nnbr[i] == 0:
+                # a lone particle (spray) is a droplet at rest: the rest density, or more where
+                # it is pressed into a wall, as the summed density would have it
+                r = P.self_density
+                if ti.static(self.W.active):
+                    r += P.rho0 * self.W.share(P.x[i])
+                r = ti.max(r, P.rho0)
+            P.rho[i] = r
+        ti.loop_config(serialize=P.serial_light)
+        for i in range(n):
+            self.rho[i] = P.rho[i]
+
+    @ti.func
+    def rate(self, i):
+        P = self.P
+        xi, vi, ri = P.x[i], P.v[i], self.rho[i]
+        div = 0.0
+        diff = 0.0
+        for k in range(P.grid.nnbr[i]):
+            j = P.grid.nbr[i, k]
+            d = xi - P.x[j]
+            gw = P.grad_w(d)
+            div += P.mass * (vi - P.v[j]).dot(gw)
+            if ti.static(self.delta_hc > 0.0):
+                drho = self.rho[j] - ri - self.hydro * P.gravity.dot(-d)
+                diff += 2.0 * drho * (-d).dot(gw) / (d.dot(d) + self.eps) * P.mass / self.rho[j]
+        if ti.static(self.W.active):
+            if self.W.near(xi):
+                div += P.rho0 * (vi - self.W.velocity_at(xi)).dot(self.W.gradient(xi))
+        return div + self.delta_hc * diff
