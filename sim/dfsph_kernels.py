@@ -30,9 +30,10 @@ too dense) for last, shrinking it by a few per cent an iteration; a momentum ter
 carries half of each particle's last step into the next, which speeds that part up: the dragged
 glass takes 7.7-9.6 iterations a substep instead of 12.0-16.4 at 5k-20k particles, the block
 3.1-3.6 instead of 3.2-3.7, at peak density errors within a few tenths of a per cent of
-before (2.4-2.6 % against 2.1-3.7 %), and a settled column 28 a frame instead of 41. Only in the bulk (at least BULK_SHARE of a resting lattice's neighbours) and only
-while the step keeps its direction: where one step nearly settles the residual, or the walls'
-collision clips it, momentum overshoots (a lone particle on the floor bounced to 2.8 cm).
+before (2.4-2.6 % against 2.1-3.7 %), and a settled column 28 a frame instead of 41. Only in
+the bulk (at least BULK_SHARE of a resting lattice's neighbours) and only while the step keeps
+its direction: where one step nearly settles the residual, or the walls' collision clips it,
+momentum overshoots (a lone particle on the floor bounced to 2.8 cm).
 0.8 of the last step's k warm starts the next (0.9 or the full value overshoot: a settled
 column keeps moving, at a third more pressure on the floor).
 The warm start's velocity change is summed in the factor pass, which visits the neighbours
