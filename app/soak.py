@@ -10,8 +10,9 @@ fits over time, stated per hour:
 - frame time: slope as a share of the mean frame time, % per hour. Goal: at most 10 %/h.
 
 A run passes when neither slope is above its limit with confidence: the verdict uses the lower
-end of the slope's 95 % interval, so a short run (CI: 2 minutes) fails on a clear leak or
-slowdown but not on the noise of a few samples, and a long run judges a small drift precisely.
+end of the slope's 95 % interval (widened for samples that follow each other, see `fit`), so a
+short run (CI: 2 minutes) fails on a clear leak or slowdown but not on the noise of a few
+samples, and a long run judges a small drift precisely.
 Pure Python (the plot uses matplotlib, imported when asked for).
 """
 
@@ -82,8 +83,18 @@ def fit(xs: list[float], ys: list[float]) -> tuple[float, float, float]:
     a = my - b * mx
     if n < 3:
         return b, a, math.inf
-    resid = sum((y - a - b * x) ** 2 for x, y in zip(xs, ys, strict=True))
-    return b, a, math.sqrt(resid / (n - 2) / sxx)
+    r = [y - a - b * x for x, y in zip(xs, ys, strict=True)]
+    ss = sum(e * e for e in r)
+    se = math.sqrt(ss / (n - 2) / sxx)
+    # neighbouring samples are not independent: the frame time wanders with the run's state for
+    # tens of seconds. With lag-1 correlation rho of the residuals the slope's
+    # error grows by sqrt((1 + rho) / (1 - rho)) (an AR(1) series); a kiosk run's 2-minute CI soak
+    # read a +1342 %/h "trend" (31 -> 45 -> 39 ms) at rho 0.49.
+    if n >= 4 and ss > 0:
+        rho = min(0.9, sum(r[i] * r[i + 1] for i in range(n - 1)) / ss)
+        if rho > 0:
+            se *= math.sqrt((1 + rho) / (1 - rho))
+    return b, a, se
 
 
 def t95(dof: int) -> float:

@@ -62,6 +62,15 @@ def test_noise_in_a_short_run_is_not_a_verdict_and_too_few_samples_fail():
     assert not r["pass"] and "samples after the warm-up" in r["failures"][0]
 
 
+def test_a_frame_time_that_follows_the_visit_is_not_a_slowdown():
+    # a 2-minute kiosk soak (kiosk-cpu, 10 s samples after a 30 s warm-up): up for a minute, then
+    # down again; as independent samples it reads +1342 %/h with confidence
+    ms = [31.085, 32.654, 32.778, 36.081, 41.573, 44.903, 43.002, 40.456, 39.154]
+    s = [soak.Sample(40.0 + 10 * k, 234.2, m, 300 * k, 0, k) for k, m in enumerate(ms)]
+    r = soak.analyse(s, 30)
+    assert r["pass"] and r["frame_ms_drift_pct_per_h"] > 1000
+
+
 def test_sampler_takes_one_sample_per_period_with_the_mean_frame_time():
     clock = Clock(10.0)
     sampler = soak.Sampler(5.0, clock, memory=lambda: 123.0)
