@@ -75,10 +75,7 @@ class ContinuityDensity:
             if P.grid.nnbr[i] == 0:
                 # a lone particle (spray) is a droplet at rest: the rest density, or more where
                 # it is pressed into a wall, as the summed density would have it
-                r = P.self_density
-                if ti.static(self.W.active):
-                    r += P.rho0 * self.W.share(P.x[i])
-                r = ti.max(r, P.rho0)
+                r = ti.max(P.self_density + P.wall_density(P.x[i]), P.rho0)
             P.rho[i] = r
         ti.loop_config(serialize=P.serial_light)
         for i in range(n):
@@ -98,7 +95,6 @@ class ContinuityDensity:
             if ti.static(self.delta_hc > 0.0):
                 drho = self.rho[j] - ri - self.hydro * P.gravity.dot(-d)
                 diff += 2.0 * drho * (-d).dot(gw) / (d.dot(d) + self.eps) * P.mass / self.rho[j]
-        if ti.static(self.W.active):
-            if self.W.near(xi):
-                div += P.rho0 * (vi - self.W.velocity_at(xi)).dot(self.W.gradient(xi))
+        if ti.static(self.W.active):  # G is 0 beyond the walls' reach
+            div += P.rho0 * (vi - self.W.velocity_at(xi)).dot(self.W.gradient(xi))
         return div + self.delta_hc * diff

@@ -117,17 +117,6 @@ def lattice_density_sum(spacing: float, h: float) -> float:
     return float(poly6_np(r, h).sum())
 
 
-def half_lattice_density_sum(spacing: float, h: float) -> float:
-    """The same sum for a particle in the first layer of a lattice that ends at a wall
-    (the particle half a spacing from the wall, the lattice on one side only)."""
-    k = int(math.ceil(h / spacing))
-    ax = np.arange(-k, k + 1) * spacing
-    ay = np.arange(0, k + 1) * spacing
-    x, y, z = np.meshgrid(ax, ay, ax, indexing="ij")
-    r = np.sqrt(x * x + y * y + z * z)
-    return float(poly6_np(r, h).sum())
-
-
 def lattice_gradient_factor(spacing: float, h: float) -> float:
     """How much of a linear field's slope the spiky-gradient SPH sum recovers on a resting lattice
     (about 0.95 for h = 2 spacings). Dividing the pressure gradient by it makes the discrete

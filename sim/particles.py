@@ -72,6 +72,14 @@ class Particles:
     def grad_w(self, d):
         return spiky_grad(d, d.dot(d), self.h, self.c_spiky)
 
+    @ti.func
+    def wall_density(self, xi) -> ti.f32:
+        """The container's share of the summed density at xi, rho0 S(x)."""
+        r = 0.0
+        if ti.static(self.walls.active):
+            r = self.rho0 * self.walls.share(xi)
+        return r
+
     # --- passes -----------------------------------------------------------------------------------
 
     @ti.func
@@ -120,6 +128,4 @@ class Particles:
             r = self.self_density
             for k in range(self.grid.nnbr[i]):
                 r += self.mass * self.w(xi - self.x[self.grid.nbr[i, k]])
-            if ti.static(self.walls.active):
-                r += self.rho0 * self.walls.share(xi)
-            self.rho[i] = r
+            self.rho[i] = r + self.wall_density(xi)

@@ -23,8 +23,8 @@ class WCSPH:
         pressure = [("density", self.pressure.eos)]
         if walls.active:
             pressure.append(("density", self.pressure.wall_pressure))
-        if cfg.density == "continuity":
-            self.continuity = ContinuityDensity(cfg, particles, walls)
+        self.continuity = ContinuityDensity(cfg, particles, walls) if cfg.density == "continuity" else None
+        if self.continuity is not None:
             start = [("density", particles.density), ("density", self.continuity.start)]
             density = [("density", self.continuity.update), *pressure]
             self.refresh = Passes([*start, *pressure], sort=True)
@@ -36,7 +36,7 @@ class WCSPH:
                               sort=True)]
 
     def load_densities(self, densities) -> None:
-        if hasattr(self, "continuity"):
+        if self.continuity is not None:
             self.continuity.give(densities)
 
     def dt_limit(self, v_max: float, wall_speed: float) -> tuple[float, str]:
