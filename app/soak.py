@@ -11,7 +11,7 @@ fits over time, stated per hour:
 
 A run passes when neither slope is above its limit with confidence: the verdict uses the lower
 end of the slope's 95 % interval (widened for samples that follow each other, see `fit`), so a
-short run (CI: 2 minutes) fails on a clear leak or slowdown but not on the noise of a few
+short run (CI: 4 minutes) fails on a clear leak or slowdown but not on the noise of a few
 samples, and a long run judges a small drift precisely.
 Pure Python (the plot uses matplotlib, imported when asked for).
 """
