@@ -120,6 +120,16 @@ class WaveDetector:
         return float(np.mean([s.open for s in span])) >= cfg.wave_min_open_fraction
 
 
+@dataclass
+class _Settle:
+    """The settle window of one (re)detection: until `end` its sizes count as the largest seen
+    there (`seen`), but never as more than `cap` (the first size / (1 - push_fresh_shrink))."""
+
+    end: float
+    cap: float
+    seen: float = 0.0
+
+
 class PushDetector:
     """Palm width growth over a short window with little lateral motion; fires once, then re-arms."""
 
@@ -128,10 +138,9 @@ class PushDetector:
         self.reset()
 
     def reset(self) -> None:
-        self._samples: deque[Sample] = deque()
+        self._samples: deque[tuple[Sample, _Settle]] = deque()
         self._start: float | None = None
-        self._fresh_max = 0.0  # the most the track's first size can stand for
-        self._fresh_max_seen = 0.0  # the largest size seen in the settle window
+        self._settle: _Settle | None = None  # the settle window of the latest (re)detection
         self.armed = True
         self._slow_since: float | None = None
 
@@ -139,14 +148,21 @@ class PushDetector:
         cfg = self.cfg
         if self._start is None:
             # the true size at the detection is at most the first size / (1 - push_fresh_shrink)
-            self._start, self._fresh_max = s.t, s.pw / (1.0 - cfg.push_fresh_shrink)
-            self._fresh_max_seen = 0.0
-        fresh = s.t - self._start < cfg.push_settle_s
+            self._start, cap = s.t, s.pw / (1.0 - cfg.push_fresh_shrink)
+            w = self._settle
+            if self._samples and w is not None and self._samples[-1][0].t < w.end:
+                # lost inside a settle window: that window goes on over the new detection (the
+                # sizes before the loss had not settled: dim1_15 was found at 0.73x its size,
+                # lost after 0.2 s, found again at its size, which read as a push)
+                w.end, w.cap = s.t + cfg.push_settle_s, max(w.cap, cap)
+            else:
+                self._settle = _Settle(s.t + cfg.push_settle_s, cap)
+        fresh = s.t < self._settle.end
         if fresh:
-            self._fresh_max_seen = max(self._fresh_max_seen, s.pw)
-        self._samples.append(s)
+            self._settle.seen = max(self._settle.seen, s.pw)
+        self._samples.append((s, self._settle))
         keep = max(cfg.push_window_s, 0.2)
-        while self._samples and self._samples[0].t < s.t - keep:
+        while self._samples and self._samples[0][0].t < s.t - keep:
             self._samples.popleft()
         if not self.armed:
             self._rearm(s)
@@ -158,7 +174,7 @@ class PushDetector:
             return False
         if math.hypot(s.x - base.x, s.y - base.y) > cfg.push_max_lateral * base_pw:
             return False
-        span = [p for p in self._samples if p.t >= base.t]
+        span = [p for p, _ in self._samples if p.t >= base.t]
         if float(np.mean([p.open for p in span])) < cfg.push_min_open_fraction:
             return False
         self.armed = False
@@ -170,25 +186,42 @@ class PushDetector:
         come out up to push_fresh_shrink small, so every sample of the settle window counts as the
         largest size seen there, or as the most the first size can stand for, whichever is less:
         the detector's own size jump never looks like a push, and a push that starts as the hand
-        appears still grows against (at most) its true size."""
-        settle_end = self._start + self.cfg.push_settle_s
-        fresh_pw = min(self._fresh_max_seen, self._fresh_max)
+        appears still grows against (at most) its true size. Each (re)detection has its own
+        settle window: the sizes from before a bridged loss keep theirs."""
         best, best_pw = None, math.inf
-        for p in self._samples:
-            pw = fresh_pw if p.t < settle_end else p.pw
+        for p, w in self._samples:
+            pw = min(w.seen, w.cap) if p.t < w.end else p.pw
             if pw < best_pw:
                 best, best_pw = p, pw
         return best, best_pw
 
     def reacquire(self) -> None:
-        """The hand was missing for a moment: its size history starts again (armed state kept)."""
+        """The hand was missing for a while: its size history starts again (armed state kept)."""
         self._samples.clear()
         self._start = None
         self._slow_since = None
 
+    def bridge(self) -> None:
+        """The hand was lost for a frame or two (a pushing hand smeared by a long exposure) and
+        found again: MediaPipe detects it afresh, so the next sizes get a settle window of their
+        own (or the one under way goes on) and no push fires until the new track is
+        push_min_track_s old, but the settled sizes from before the loss stay the base to grow
+        from. (Restarting there missed pushes whose hand
+        was lost mid-push: dim1_15, 39 -> 48 px before one lost frame, 70 px after it.)"""
+        self._start = None
+        self._slow_since = None
+
+    def size_rate(self, span: float = 0.1) -> float:
+        """d log(palm width) / dt over the last `span` seconds of the filtered sizes (1/s)."""
+        if not self._samples:
+            return 0.0
+        last = self._samples[-1][0]
+        old = next((p for p, _ in self._samples if p.t >= last.t - span), last)
+        return math.log(last.pw / old.pw) / (last.t - old.t) if last.t > old.t else 0.0
+
     def _rearm(self, s: Sample) -> None:
         cfg = self.cfg
-        old = next((p for p in self._samples if p.t >= s.t - 0.2), None)
+        old = next((p for p, _ in self._samples if p.t >= s.t - 0.2), None)
         dt = s.t - old.t if old is not None else 0.0
         if dt <= 0.05:
             return
@@ -200,8 +233,9 @@ class PushDetector:
             if s.t - self._slow_since >= cfg.push_rearm_s:
                 self.armed = True
                 self._samples.clear()
-                self._samples.append(s)
                 self._start = s.t - max(cfg.push_settle_s, cfg.push_min_track_s)  # tracked all along
+                self._settle = _Settle(self._start + cfg.push_settle_s, s.pw)
+                self._samples.append((s, self._settle))
         else:
             self._slow_since = None
 
@@ -247,11 +281,14 @@ class GestureClassifier:
         gap = 0.0 if self._last_t is None else t - self._last_t
         if gap > self.cfg.max_gap_s:
             self.reset()
-        elif gap > self.cfg.reacquire_gap_s or (missed and self._last_t is not None):
+        elif gap > self.cfg.reacquire_gap_s:
             # a short loss (a fast hand blurred in dim light): the wave carries on across it; the
-            # push restarts its size history, as the new detection's size is not to be trusted
-            # (MediaPipe detects the hand afresh after even one lost frame, up to 25 % small)
+            # push restarts its size history (what the hand did while lost is not known)
             self.push.reacquire()
+        elif missed and self._last_t is not None:
+            # lost for a frame or two: MediaPipe detects the hand afresh (up to 25 % small), so
+            # the push gives the new sizes a settle window but keeps the sizes from before
+            self.push.bridge()
         self._last_t = t
         pw_raw = max(hand.palm_width, 1e-6)
         pw = math.exp(float(self._f["width"](t, math.log(pw_raw))))

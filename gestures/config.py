@@ -67,6 +67,9 @@ class GestureConfig:
     # An open followed hand lost while moving sideways faster than this (palm widths per second:
     # a wave blurred away) is waited for up to max_gap_s instead of following another hand.
     hold_sweep_speed: float = 3.0
+    # ... or while its filtered palm width grows faster than this (1/s, d log(width)/dt: a push of
+    # 1.5x over 0.8 s is 0.5/s).
+    hold_grow_rate: float = 0.5
 
 
 DEFAULT = GestureConfig()

@@ -138,13 +138,16 @@ class Interaction:
         return best
 
     def _waiting(self, prev: HandObservation) -> bool:
-        """An open followed hand lost for less than max_gap_s while sweeping sideways is waited
-        for rather than replaced by another one: a fast wave blurred in dim light drops out for a
+        """An open followed hand lost for less than max_gap_s while sweeping sideways or growing
+        is waited for rather than replaced by another one: a fast wave blurred in dim light drops out for a
         few frames, and a bystander's hand taking over would restart the wave's history. (A hand
         lost while slow has more likely gone: the next one is taken at once.)"""
         if self._last_seen is None or self._last_t is None or not prev.is_open:
             return False
-        if self._sweep < self.cfg.hold_sweep_speed:
+        # a pushing hand drops out the same way (its growth smeared): waited for too, or a
+        # signer's hand taken in the gap restarts the push's history (dim5_06)
+        growing = self.classifier.push.size_rate() >= self.cfg.hold_grow_rate
+        if self._sweep < self.cfg.hold_sweep_speed and not growing:
             return False
         return self._last_t - self._last_seen <= self.cfg.max_gap_s
 

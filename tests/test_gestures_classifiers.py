@@ -166,3 +166,36 @@ def test_fresh_detection_size_jump_is_not_a_push(small):
     traj = trajectory(_fresh(push_fn(1.0, 1.0, 0.0, 1.0), 0.5, small=small, frames=5), 3.0,
                       gaps=((1.5, 1.7),))
     assert names(traj) == []
+
+
+def test_push_lost_for_a_frame_mid_push_still_fires():
+    # dim light: the pushing hand smears and is lost for one frame at 1.2x its size; found again
+    # (a fresh detection) it goes on growing to 1.7x: the growth from before the loss counts
+    traj = trajectory(push_fn(1.0, 1.7, 1.0, 1.5), 3.0, gaps=((1.13, 1.16),))
+    ev = events_missed(traj)
+    assert [e for _, e in ev] == ["push"] and ev[0][0] >= 1.45  # once the new track has settled
+
+
+def test_found_small_and_lost_before_settling_is_not_a_push():
+    # first detection 0.73x the hand's size for 0.2 s, one lost frame, then its true size: the
+    # sizes before the loss had not settled, so the step up to the true size is no push
+    def fn(t):
+        return hand(320, 240, 30 if t < 0.3 else 41) if t >= 0.07 else None
+
+    assert names_missed(trajectory(fn, 2.0, gaps=((0.27, 0.3),))) == []
+
+
+def events_missed(traj):
+    """As events(), telling the classifier when a frame went by without the hand (as the
+    interaction does)."""
+    g = GestureClassifier()
+    out, missed = [], False
+    for t, hands in traj:
+        if hands:
+            out += [(round(t, 3), e) for e in g.update(t, hands[0], missed=missed)]
+        missed = not hands
+    return out
+
+
+def names_missed(traj):
+    return [e for _, e in events_missed(traj)]

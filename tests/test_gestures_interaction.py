@@ -198,3 +198,14 @@ def test_hand_found_again_small_after_one_lost_frame_is_not_a_push():
 
     _, outs = run(trajectory(fn, 2.5))
     assert not [e for _, o in outs for e in o.events]
+
+
+def test_a_push_lost_for_a_frame_is_waited_for_while_a_signers_hand_is_in_view():
+    # a push smeared in dim light drops out for one frame while a signer's smaller open hand is
+    # in view: the signer's hand must not be taken in the gap (its history would replace the
+    # push's, and the pushing hand, found again, would then count as a new hand)
+    traj = trajectory(push_fn(1.0, 1.7, 1.0, 1.5, pw=50), 3.0, gaps=((1.13, 1.16),))
+    traj = [(t, hs + [hand(150, 420, 30)]) for t, hs in traj]
+    _, outs = run(traj)
+    assert [e.gesture for _, o in outs for e in o.events] == ["push"]
+    assert all(o.hand is None for t, o in outs if 1.13 <= t < 1.16)
