@@ -138,7 +138,8 @@ class PushDetector:
         self.reset()
 
     def reset(self) -> None:
-        self._samples: deque[tuple[Sample, _Settle]] = deque()
+        self._samples: deque[tuple[Sample, _Settle, bool]] = deque()  # sample, its settle window, smeared
+        self._fast_at = -math.inf  # the last sample of a fast sideways motion
         self._start: float | None = None
         self._settle: _Settle | None = None  # the settle window of the latest (re)detection
         self.armed = True
@@ -160,7 +161,7 @@ class PushDetector:
         fresh = s.t < self._settle.end
         if fresh:
             self._settle.seen = max(self._settle.seen, s.pw)
-        self._samples.append((s, self._settle))
+        self._samples.append((s, self._settle, self._smeared(s)))
         keep = max(cfg.push_window_s, 0.2)
         while self._samples and self._samples[0][0].t < s.t - keep:
             self._samples.popleft()
@@ -170,11 +171,11 @@ class PushDetector:
         if fresh or s.t - self._start < cfg.push_min_track_s or not s.open or not s.inside:
             return False
         base, base_pw = self._base()
-        if not base.inside or base_pw <= 0 or s.pw / base_pw < cfg.push_min_growth:
+        if base is None or not base.inside or base_pw <= 0 or s.pw / base_pw < cfg.push_min_growth:
             return False
         if math.hypot(s.x - base.x, s.y - base.y) > cfg.push_max_lateral * base_pw:
             return False
-        span = [p for p, _ in self._samples if p.t >= base.t]
+        span = [p for p, _, _ in self._samples if p.t >= base.t]
         if float(np.mean([p.open for p in span])) < cfg.push_min_open_fraction:
             return False
         self.armed = False
@@ -187,13 +188,33 @@ class PushDetector:
         largest size seen there, or as the most the first size can stand for, whichever is less:
         the detector's own size jump never looks like a push, and a push that starts as the hand
         appears still grows against (at most) its true size. Each (re)detection has its own
-        settle window: the sizes from before a bridged loss keep theirs."""
+        settle window: the sizes from before a bridged loss keep theirs. A size measured while
+        the hand moved fast sideways is no base: a long exposure smears the moving hand and its
+        landmarks come out up to 40 % small, and the true size once it slows read as a push
+        (dim tuning: a wave's fast swing, a swipe that stopped)."""
         best, best_pw = None, math.inf
-        for p, w in self._samples:
-            pw = min(w.seen, w.cap) if p.t < w.end else p.pw
+        for p, w, smeared in self._samples:
+            if p.t < w.end:
+                pw = min(w.seen, w.cap)
+            elif smeared:
+                continue
+            else:
+                pw = p.pw
             if pw < best_pw:
                 best, best_pw = p, pw
         return best, best_pw
+
+    def _smeared(self, s: Sample, span: float = 0.1) -> bool:
+        """Whether s was measured while the hand moved sideways faster than push_base_max_speed
+        (over the last `span` s), or within push_smear_hold_s after that: once a fast hand stops,
+        MediaPipe's square and the landmarks on it take a few frames to grow back to its size
+        (a swipe that stopped: 31 -> 41 px over 0.4 s at rest)."""
+        old = next((q for q, _, _ in self._samples if q.t >= s.t - span), None)
+        if old is not None and s.t > old.t:
+            speed = math.hypot(s.x - old.x, s.y - old.y) / (max(s.pw, 1e-6) * (s.t - old.t))
+            if speed > self.cfg.push_base_max_speed:
+                self._fast_at = s.t
+        return s.t - self._fast_at <= self.cfg.push_smear_hold_s
 
     def reacquire(self) -> None:
         """The hand was missing for a while: its size history starts again (armed state kept)."""
@@ -216,12 +237,12 @@ class PushDetector:
         if not self._samples:
             return 0.0
         last = self._samples[-1][0]
-        old = next((p for p, _ in self._samples if p.t >= last.t - span), last)
+        old = next((p for p, _, _ in self._samples if p.t >= last.t - span), last)
         return math.log(last.pw / old.pw) / (last.t - old.t) if last.t > old.t else 0.0
 
     def _rearm(self, s: Sample) -> None:
         cfg = self.cfg
-        old = next((p for p, _ in self._samples if p.t >= s.t - 0.2), None)
+        old = next((p for p, _, _ in self._samples if p.t >= s.t - 0.2), None)
         dt = s.t - old.t if old is not None else 0.0
         if dt <= 0.05:
             return
@@ -235,7 +256,7 @@ class PushDetector:
                 self._samples.clear()
                 self._start = s.t - max(cfg.push_settle_s, cfg.push_min_track_s)  # tracked all along
                 self._settle = _Settle(self._start + cfg.push_settle_s, s.pw)
-                self._samples.append((s, self._settle))
+                self._samples.append((s, self._settle, False))
         else:
             self._slow_since = None
 

@@ -51,6 +51,10 @@ class GestureConfig:
     edge_margin: float = 0.02  # a palm point this close to the image border: size unreliable, no push
     push_min_track_s: float = 0.3  # from the (re)detection
     reacquire_gap_s: float = 0.1
+    # No push grows from a size measured while the hand moved sideways faster than
+    # push_base_max_speed (palm widths/s) or within push_smear_hold_s after it (smeared, small).
+    push_base_max_speed: float = 3.0
+    push_smear_hold_s: float = 0.2
     push_rearm_rate: float = 0.25
     push_rearm_speed: float = 1.5
     push_rearm_s: float = 0.3

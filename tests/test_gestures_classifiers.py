@@ -199,3 +199,23 @@ def events_missed(traj):
 
 def names_missed(traj):
     return [e for _, e in events_missed(traj)]
+
+
+def test_a_smeared_swipe_that_stops_is_not_a_push():
+    # dim light: a fast swipe (12 palm widths/s) smears the hand and its landmarks come out 0.7x
+    # its size; once it stops they take 0.3 s to grow back: not a push
+    def fn(t):
+        u = min(max((t - 0.5) / 0.3, 0.0), 1.0)
+        k = 0.7 if 0.5 <= t < 0.85 else 0.7 + 0.3 * min((t - 0.85) / 0.3, 1.0) if t >= 0.85 else 1.0
+        return hand(200 + 4 * 40 * u, 240, 40 * k)
+
+    assert names(trajectory(fn, 2.5)) == []
+
+
+def test_push_after_a_fast_move_still_fires():
+    # the hand moves fast into place, rests 0.3 s, then pushes: the sizes at rest are the base
+    def fn(t):
+        u = min(max((t - 0.5) / 0.3, 0.0), 1.0)
+        return hand(200 + 4 * 40 * u, 240, 40 * np.interp(t, [1.1, 1.5], [1.0, 1.7]))
+
+    assert names(trajectory(fn, 2.5)) == ["push"]
