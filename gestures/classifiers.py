@@ -53,6 +53,11 @@ class WaveDetector:
         self._ext_gap_end: float | None = None  # the extreme was the last sample before a gap ending here
 
     @property
+    def samples(self) -> deque[Sample]:
+        """This point's samples of the last wave_window_s + 1 s."""
+        return self._samples
+
+    @property
     def last_turn(self) -> float:
         return self._turns[-1].t if self._turns else -math.inf
 
@@ -293,6 +298,13 @@ class GestureClassifier:
             self.waving = True
             self._episode_turn = max([self._episode_turn] + [wd.last_turn for wd in other.waves]
                                      + [other._episode_turn])
+
+    def sideways(self, span: float) -> float:
+        """How far the filtered palm centre ranged sideways over the last `span` s (palm widths)."""
+        if self.last is None:
+            return 0.0
+        xs = [p.x for p in self.waves[0].samples if p.t >= self.last.t - span]
+        return (max(xs) - min(xs)) / max(self.last.pw, 1e-6) if xs else 0.0
 
     def update(self, t: float, hand: HandObservation, missed: bool = False) -> list[str]:
         """Feed the followed hand at time t; returns the gestures recognised now. `missed`: the

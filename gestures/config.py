@@ -74,6 +74,11 @@ class GestureConfig:
     # ... or while its filtered palm width grows faster than this (1/s, d log(width)/dt: a push of
     # 1.5x over 0.8 s is 0.5/s).
     hold_grow_rate: float = 0.5
+    # ... or that ranged sideways over >= wave_min_swing palm widths in the last hold_swing_s.
+    hold_swing_s: float = 0.5
+    # While idle, a fist within reach of such a hand continues it only if its palm width is within
+    # this factor of the open hand's (that hand closing); otherwise it is another hand.
+    fist_size_ratio: float = 1.25
 
 
 DEFAULT = GestureConfig()

@@ -91,6 +91,12 @@ class InteractionOutput:
     hand: HandObservation | None = None
 
 
+def _ratio(a: HandObservation, b: HandObservation) -> float:
+    """How much the two hands' palm widths differ, as a factor >= 1."""
+    k = a.palm_width / max(b.palm_width, 1e-6)
+    return max(k, 1.0 / max(k, 1e-6))
+
+
 class Interaction:
     """Follows one visitor's hand, classifies its gestures and drives the state machine.
 
@@ -126,6 +132,12 @@ class Interaction:
         if prev is not None:
             pc = prev.palm_center_px
             same = [h for h in hands if self._near(h) is h]
+            if self.state == IDLE and self._moving(prev):
+                # a fist of another size is not the continuation of an open hand sweeping
+                # sideways: in dim light a waving hand drops out mid-swing and a signer's fist
+                # within reach had been followed in its place, its positions fed to the wave
+                # (dim6_06: 47 px open, 29 px fist); one of about its size is that hand closing
+                same = [h for h in same if h.is_open or _ratio(h, prev) < self.cfg.fist_size_ratio]
             near = min(same, key=lambda h: float(np.linalg.norm(h.palm_center_px - pc))) if same else None
             if near is not None:
                 if self.state == ENGAGED:
@@ -142,14 +154,21 @@ class Interaction:
         is waited for rather than replaced by another one: a fast wave blurred in dim light drops out for a
         few frames, and a bystander's hand taking over would restart the wave's history. (A hand
         lost while slow has more likely gone: the next one is taken at once.)"""
-        if self._last_seen is None or self._last_t is None or not prev.is_open:
-            return False
-        # a pushing hand drops out the same way (its growth smeared): waited for too, or a
-        # signer's hand taken in the gap restarts the push's history (dim5_06)
-        growing = self.classifier.push.size_rate() >= self.cfg.hold_grow_rate
-        if self._sweep < self.cfg.hold_sweep_speed and not growing:
+        if self._last_seen is None or self._last_t is None or not self._moving(prev):
             return False
         return self._last_t - self._last_seen <= self.cfg.max_gap_s
+
+    def _moving(self, prev: HandObservation) -> bool:
+        """Whether the followed hand is open and was, when last seen, sweeping sideways (fast, or
+        over wave_min_swing palm widths in the last hold_swing_s: a fast wave is seen mostly at
+        its turning points in dim light, where it is slow) or growing (a push smeared the same
+        way: a signer's hand taken in the gap restarted the push's history, dim5_06)."""
+        if not prev.is_open:
+            return False
+        c = self.classifier
+        return (self._sweep >= self.cfg.hold_sweep_speed
+                or c.sideways(self.cfg.hold_swing_s) >= self.cfg.wave_min_swing
+                or c.push.size_rate() >= self.cfg.hold_grow_rate)
 
     @staticmethod
     def _score(h: HandObservation) -> float:

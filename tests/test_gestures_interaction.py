@@ -209,3 +209,26 @@ def test_a_push_lost_for_a_frame_is_waited_for_while_a_signers_hand_is_in_view()
     _, outs = run(traj)
     assert [e.gesture for _, o in outs for e in o.events] == ["push"]
     assert all(o.hand is None for t, o in outs if 1.13 <= t < 1.16)
+
+
+def test_a_signers_fist_within_reach_does_not_continue_a_blurred_wave():
+    # a 2 Hz wave lost for 3 frames in the middle of every swing (blur) while a signer's smaller
+    # fist sits just below the wave's centre, within reach: the fist must not be followed as the
+    # waving hand (its position fed to the wave breaks every swing)
+    gaps = tuple((0.3 + 0.25 * k - 0.05, 0.3 + 0.25 * k + 0.05) for k in range(1, 10))
+    traj = trajectory(wave_fn(2.0, 1.0, pw=45, start=0.3), 3.0, gaps=gaps)
+    traj = [(t, hs + [hand(320, 290, 28, open_=False)]) for t, hs in traj]
+    _, outs = run(traj)
+    assert [e.gesture for _, o in outs for e in o.events] == ["wave"]
+
+
+def test_a_waving_hand_that_closes_is_still_that_hand():
+    # the waving hand itself reads as a fist for a frame now and then (same size, same place):
+    # it is still followed, not waited for
+    traj = trajectory(wave_fn(1.5, 1.0, pw=50, start=0.3), 3.0)
+    for i in (20, 35, 50):
+        h = traj[i][1][0]
+        traj[i] = (traj[i][0], [hand(*h.palm_center_px, 50, open_=False)])
+    _, outs = run(traj)
+    assert all(o.hand is not None for _, o in outs)
+    assert [e.gesture for _, o in outs for e in o.events] == ["wave"]
