@@ -54,7 +54,7 @@ class GestureConfig:
     # No push grows from a size measured while the hand moved sideways faster than
     # push_base_max_speed (palm widths/s) or within push_smear_hold_s after it (smeared, small).
     push_base_max_speed: float = 3.0
-    push_smear_hold_s: float = 0.2
+    push_smear_hold_s: float = 0.1
     push_rearm_rate: float = 0.25
     push_rearm_speed: float = 1.5
     push_rearm_s: float = 0.3
