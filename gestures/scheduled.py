@@ -16,7 +16,11 @@ HandLandmarkCpu subgraphs, full models) and the schedule is ours:
   becomes the primary (an open hand over a fist as soon as it scores more; a fist never over
   an open hand);
 - while no hand is tracked the detector runs on every frame (a hand that comes in is found at
-  once, the same cost as MediaPipe's loop then).
+  once, the same cost as MediaPipe's loop then), and so it does for `HOLD_FRAMES` after an open
+  primary was lost, when no fist is promoted (a blurred wave drops out for a few frames);
+- the largest new hand a detection finds gets its landmarks in the same frame;
+- while the primary is a fist (it cannot gesture) the detector runs instead of its landmarks
+  on alternate frames.
 
 So a frame costs one landmark model, plus one more model run every `extra_every` frames; and a
 hand coming in while others are tracked is found within `2 * extra_every` frames. A secondary
@@ -36,6 +40,7 @@ from gestures.zoom import tiles
 FIST_WEIGHT = 0.6  # a closed hand counts this much of its size (only an open hand gestures)
 TAKEOVER = 1.25  # a secondary takes the primary's place when it scores this much more
 MAX_SECONDARY = 2
+HOLD_FRAMES = 15  # after an open primary is lost, no fist is promoted for this long (0.5 s at 30 fps)
 
 _DETECT = """
 input_stream: "image"
@@ -174,6 +179,7 @@ class ScheduledTracker:
         self._secondary: list[_Track] = []
         self._n = 0
         self._turn = 0
+        self._open_lost = -HOLD_FRAMES - 1  # the frame an open primary was last lost
         self.stats = {"landmarks": 0, "detect": 0, "frames": 0}
 
     def observe(self, frame: Frame) -> list[HandObservation]:
@@ -195,14 +201,20 @@ class ScheduledTracker:
         self._n += 1
         self.stats["frames"] += 1
         out: list[HandObservation] = []
-        if not self._follow(pic):  # nothing tracked: look on every frame
-            self._detect(pic)
+        p = self._primary
+        if p is not None and p.hand is not None and not p.hand.is_open and self._n % 2 == 0:
+            # a fist cannot gesture: on alternate frames the detector looks for a hand that can
+            # instead of the fist's landmarks (a visitor's hand coming up while a signer's fist
+            # was tracked was found only after its push, dim1_10)
+            out = self._detect(pic)
+        elif not self._follow(pic):  # nothing tracked (or waiting for a lost open hand): look
+            out = self._detect(pic, refine=False)
             self._follow(pic)
         elif self._n % self.extra_every == 0:
             out = self._extra(pic)
         if self._primary is None:
             return []
-        return self._arbitrate([self._primary.hand] + out)
+        return self._arbitrate([self._primary.hand] + [h for h in out if h is not self._primary.hand])
 
     def _follow(self, pic: _Picture) -> bool:
         """The landmark model on the primary; if it is gone, on the strongest secondary (one try:
@@ -214,6 +226,8 @@ class ScheduledTracker:
                 return False
             if self._refresh(pic, self._primary):
                 return True
+            if self._primary.hand is not None and self._primary.hand.is_open:
+                self._open_lost = self._n
             self._primary = None
         return False
 
@@ -244,13 +258,21 @@ class ScheduledTracker:
         """One more model run: the palm detector, or (on alternate turns) one secondary."""
         self._turn += 1
         if not self._secondary or self._turn % (self.detect_turns + 1):
-            self._detect(pic)
-            return []
+            return self._detect(pic)
         tr = self._secondary.pop(0)
         if not self._refresh(pic, tr):
             return []
         self._secondary.append(tr)  # refreshed: to the back of the queue
         return [tr.hand]
+
+    def _refine_new(self, pic: _Picture, fresh: list[_Track]) -> list[HandObservation]:
+        """The landmark model on the largest hand just detected, in the detection's own frame: a
+        moving hand had left the detection's square by its turn, up to 6 frames later."""
+        for tr in fresh[:1]:
+            if self._refresh(pic, tr):
+                return [tr.hand]
+            self._secondary.remove(tr)
+        return []
 
     def _arbitrate(self, hands: list[HandObservation]) -> list[HandObservation]:
         """Drops a secondary lying on the primary; lets a much stronger secondary take over."""
@@ -278,18 +300,24 @@ class ScheduledTracker:
 
     def _promote(self) -> None:
         """The strongest secondary becomes the primary (a refined one before a bare detection,
-        which the detector listed largest first)."""
-        if not self._secondary:
+        which the detector listed largest first). For HOLD_FRAMES after an open primary was lost
+        no fist is promoted: in dim light a waving hand drops out in every fast swing, and a
+        signer's fist promoted then held the primary place while the detector looked every
+        third frame only (dim3_06); meanwhile the detector runs on every frame."""
+        ok = [tr for tr in self._secondary if tr.hand is None or tr.hand.is_open
+              or self._n - self._open_lost > HOLD_FRAMES]
+        if not ok:
             return
-        best = max(self._secondary, key=lambda tr: -1.0 if tr.hand is None else score(tr.hand))
+        best = max(ok, key=lambda tr: -1.0 if tr.hand is None else score(tr.hand))
         self._secondary.remove(best)
         self._primary = best
 
-    def _detect(self, pic: _Picture) -> None:
+    def _detect(self, pic: _Picture, refine: bool = True) -> list[HandObservation]:
         """The palm detector on the picture or, on alternate turns in a picture wider than
         `main_width`, on one full-size tile (a far hand's palm is 3-6 px wide at the detector's
         192 px on the whole picture, 2-3 times that on a tile): each hand away from the tracked
-        ones joins the front of the secondaries' queue (largest first), refined on the next turn."""
+        ones joins the front of the secondaries' queue (largest first); with `refine` the largest
+        new one gets its landmarks at once (returned)."""
         self.stats["detect"] += 1
         self._looks += 1
         W, H = pic.size
@@ -315,6 +343,8 @@ class ScheduledTracker:
             fresh.append(_Track(roi))
             bare.append(roi)
         self._secondary = (fresh + self._secondary)[:MAX_SECONDARY]
+        kept = [tr for tr in fresh if any(tr is o for o in self._secondary)]
+        return self._refine_new(pic, kept) if refine else []
 
     def _landmarks(self, pic: _Picture, roi):
         """(hand, next roi) from the landmark model on one square; (None, None) if no hand there.

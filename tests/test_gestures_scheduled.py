@@ -29,7 +29,9 @@ class FakeModels:
     def _hands(self, size):
         W, H = size
         k = W / 640.0
-        return [(cx * k / W, cy * k / H, pw * k, size) for cx, cy, pw in self.scene(self.frame)]
+        # (cx, cy, pw) or (cx, cy, pw, open_)
+        return [(h[0] * k / W, h[1] * k / H, h[2] * k, h[3] if len(h) > 3 else True)
+                for h in self.scene(self.frame)]
 
     def detect(self, rgb):
         self.calls.append((self.frame, "detect"))
@@ -38,9 +40,9 @@ class FakeModels:
 
     def landmarks(self, rgb, roi, size):
         self.calls.append((self.frame, "landmarks"))
-        for x, y, pw, _ in self._hands(size):
+        for x, y, pw, open_ in self._hands(size):
             if abs(x - roi.x_center) < 0.5 * roi.width and abs(y - roi.y_center) < 0.5 * roi.height:
-                h = hand(x * 640, y * 480, pw)
+                h = hand(x * 640, y * 480, pw, open_=open_)
                 return h, Square(x, y, 2.5 * pw / 640, 2.5 * pw / 480)
         return None, None
 
@@ -153,3 +155,37 @@ def test_a_fist_never_takes_over_from_an_open_hand():
         out.append(tr.observe_image(np.zeros((480, 640, 3), np.uint8), i / 30.0))
     assert any(len(hs) == 2 for hs in out[10:])  # the fist is found ...
     assert all(hs[0].is_open and abs(hs[0].palm_width - 40) < 3 for hs in out)  # ... and stays secondary
+
+
+def test_no_fist_takes_a_lost_open_hands_place_for_half_a_second():
+    # dim light: a waving hand drops out for 6 frames in a fast swing while a signer's fist is
+    # tracked as a secondary; the fist is not promoted (the detector looks on every frame
+    # instead), and the open hand, back, is the primary again
+    fist = (150, 420, 45, False)
+    out, calls = run(lambda i: [fist] + ([] if 30 <= i < 36 else [(330, 240, 50)]), 60)
+    assert all(hs == [] for hs in out[31:36])
+    assert per_frame(calls, 60, "detect")[31:36].tolist() == [1] * 5
+    assert all(hs[0].is_open and abs(hs[0].palm_width - 50) < 3 for hs in out[36:])
+    # gone for good: after 0.5 s the fist is followed
+    out, _ = run(lambda i: [fist] + ([] if i >= 30 else [(330, 240, 50)]), 60)
+    assert all(len(hs) == 1 and not hs[0].is_open for hs in out[47:])
+
+
+def test_a_hand_found_while_another_is_tracked_gets_landmarks_in_that_frame():
+    # a moving visitor's hand comes in while a signer's hand is tracked: its first landmarks
+    # come in the frame its detection does (a moving hand leaves the detection's square)
+    out, calls = run(lambda i: [(150, 200, 60)] + ([(300 + 4 * i, 300, 50)] if i >= 20 else []), 60)
+    first = next(i for i, hs in enumerate(out) if any(abs(h.palm_width - 50) < 3 for h in hs))
+    found = next(f for f, w in calls if w == "detect" and f >= 20)
+    assert first == found
+
+
+def test_a_fist_primary_lets_the_detector_look_on_alternate_frames():
+    # a signer's fist is the only hand tracked: a visitor's hand coming in is looked for at least
+    # every other frame, and found within 2 frames
+    fist = (400, 420, 50, False)
+    out, calls = run(lambda i: [fist] + ([(250, 240, 40)] if i >= 21 else []), 60)
+    det = per_frame(calls, 60, "detect")
+    assert all(det[i] + det[i + 1] >= 1 for i in range(2, 20))
+    first = next(i for i, hs in enumerate(out) if any(h.is_open for h in hs))
+    assert first <= 23 and all(hs[0].is_open for hs in out[first + 1:])
