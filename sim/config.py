@@ -281,3 +281,22 @@ def _check_whole(cfg: PhysicsConfig) -> None:
     if cells > 64_000_000:
         raise ConfigError(f"fluid.spacing: the world holds {cells} grid cells; use a larger spacing "
                           "or a smaller world")
+    _check_capillary_compression(cfg)
+
+
+MAX_CAPILLARY_COMPRESSION = 0.25
+
+
+def _check_capillary_compression(cfg: PhysicsConfig) -> None:
+    """A weakly compressible fluid carries the Laplace pressure by compressing: a droplet the
+    kernel's size (radius h) is compressed by 2 sigma / (h rho0 K). Past a quarter, drops and
+    thin jets are squeezed to several times their rest density and the run stops; the stiffness
+    must rise with sigma (DFSPH holds the density itself, so only WCSPH is checked)."""
+    if cfg.solver != "wcsph" or cfg.surface_tension <= 0.0:
+        return
+    squeeze = 2.0 * cfg.surface_tension / (cfg.h * cfg.rest_density * cfg.stiffness)
+    if squeeze > MAX_CAPILLARY_COMPRESSION:
+        need = 2.0 * cfg.surface_tension / (cfg.h * cfg.rest_density * MAX_CAPILLARY_COMPRESSION)
+        raise ConfigError(f"physics.stiffness: {cfg.stiffness:g} m^2/s^2 is too low for surface_tension = "
+                          f"{cfg.surface_tension:g} N/m at this spacing (a droplet of the kernel's size "
+                          f"would be compressed by {squeeze:.0%}); use at least {need:.3g}")

@@ -78,3 +78,15 @@ def test_density_errors_name_the_key(physics, key):
     with pytest.raises(ConfigError) as e:
         PhysicsConfig.from_scene({"physics": physics})
     assert str(e.value).startswith(key)
+
+
+def test_a_stiffness_too_low_for_the_surface_tension_is_refused():
+    drop = {"fluid": {"spacing": 0.01 / 6, "sphere": [{"center": [0, 0, 0], "radius": 0.01}]},
+            "world": {"min": [-0.04] * 3, "max": [0.04] * 3}}
+    strong = {"surface_tension": 7.28, "gravity": [0, 0, 0]}
+    with pytest.raises(ConfigError) as e:
+        PhysicsConfig.from_scene({**drop, "physics": {**strong, "stiffness": 4.0}})
+    assert str(e.value).startswith("physics.stiffness") and "109%" in str(e.value)
+    assert PhysicsConfig.from_scene({**drop, "physics": {**strong, "stiffness": 100.0}}).stiffness == 100.0
+    # DFSPH holds the density by its own solve
+    PhysicsConfig.from_scene({**drop, "physics": {**strong, "stiffness": 4.0, "solver": "dfsph"}})

@@ -83,9 +83,9 @@ DROP_SIGMA = 0.0728
 DROP_MU = 0.0256
 
 
-def drop(sigma: float = DROP_SIGMA, mu: float = DROP_MU) -> dict:
+def drop(sigma: float = DROP_SIGMA, mu: float = DROP_MU, stiffness: float = 4.0) -> dict:
     """A 1 cm drop in zero gravity, c = 2 m/s (the drop cases' set-up, coarsest level)."""
-    return {"physics": {"stiffness": 4.0, "surface_tension": sigma, "viscosity": mu,
+    return {"physics": {"stiffness": stiffness, "surface_tension": sigma, "viscosity": mu,
                         "gravity": [0.0, 0.0, 0.0]},
             "fluid": {"spacing": DROP_R / 6, "sphere": [{"center": [0.0, 0.0, 0.0], "radius": DROP_R}]},
             "container": {"type": "none"},
@@ -169,8 +169,13 @@ def entries(quick: bool = False) -> list[Entry]:
                        note=f"K = {k:g} m^2/s^2, dt auto"))
         e.append(Entry(f"stiff_K_x{mult}_fixed_dt_2x_cfl", lambda k=k: tank(k, dt=2 * cfl_dt(k)), 0.3,
                        may_refuse=True, energy_gate=True, note=f"K = {k:g}, dt = {2 * cfl_dt(k):.3g} s"))
-    e.append(Entry("surface_tension_x100", lambda: drop(sigma=100 * DROP_SIGMA), 0.05,
-                   vmax_bound=drop_vbound(100 * DROP_SIGMA), note="sigma = 7.28 N/m: capillary limit"))
+    # K raised with sigma (sim.config refuses K = 4 here: the Laplace pressure would compress a
+    # kernel-sized droplet by 109 %); at K = 100 the drop is compressed by 1.5 %, and the capillary
+    # and acoustic limits are close
+    e.append(Entry("surface_tension_x100", lambda: drop(sigma=100 * DROP_SIGMA, stiffness=100.0), 0.05,
+                   vmax_bound=drop_vbound(100 * DROP_SIGMA), note="sigma = 7.28 N/m, K = 100: capillary limit"))
+    e.append(Entry("surface_tension_x100_soft", lambda: drop(sigma=100 * DROP_SIGMA), 0.05, may_refuse=True,
+                   vmax_bound=drop_vbound(100 * DROP_SIGMA), note="sigma = 7.28 N/m at K = 4: refused"))
     e.append(Entry("viscosity_x100", lambda: drop(mu=100 * DROP_MU), 0.05, vmax_bound=drop_vbound(DROP_SIGMA),
                    note="mu = 2.56 Pa s: viscous limit"))
     e.append(Entry("sigma_0_mu_0", lambda: drop(sigma=0.0, mu=0.0), 0.05, vmax_bound=drop_vbound(0.0),
