@@ -173,7 +173,8 @@ def entries(quick: bool = False) -> list[Entry]:
     # kernel-sized droplet by 109 %); at K = 100 the drop is compressed by 1.5 %, and the capillary
     # and acoustic limits are close
     e.append(Entry("surface_tension_x100", lambda: drop(sigma=100 * DROP_SIGMA, stiffness=100.0), 0.05,
-                   vmax_bound=drop_vbound(100 * DROP_SIGMA), note="sigma = 7.28 N/m, K = 100: capillary limit"))
+                   vmax_bound=drop_vbound(100 * DROP_SIGMA),
+                   note="sigma = 7.28 N/m, K = 100: capillary limit"))
     e.append(Entry("surface_tension_x100_soft", lambda: drop(sigma=100 * DROP_SIGMA), 0.05, may_refuse=True,
                    vmax_bound=drop_vbound(100 * DROP_SIGMA), note="sigma = 7.28 N/m at K = 4: refused"))
     e.append(Entry("viscosity_x100", lambda: drop(mu=100 * DROP_MU), 0.05, vmax_bound=drop_vbound(DROP_SIGMA),
