@@ -216,8 +216,10 @@ class PushDetector:
         (a swipe that stopped: 31 -> 41 px over 0.4 s at rest)."""
         old = next((q for q, _, _ in self._samples if q.t >= s.t - span), None)
         if old is not None and s.t > old.t:
-            speed = math.hypot(s.x - old.x, s.y - old.y) / (max(s.pw, 1e-6) * (s.t - old.t))
-            if speed > self.cfg.push_base_max_speed:
+            # sideways: the palm centre, or the fingertips of a hand waving about its wrist (its
+            # palm moves little); a push moves the fingertips mostly up, away from the palm
+            dx = max(abs(s.x - old.x), abs(s.tips[0] - old.tips[0]))
+            if dx / (max(s.pw, 1e-6) * (s.t - old.t)) > self.cfg.push_base_max_speed:
                 self._fast_at = s.t
         return s.t - self._fast_at <= self.cfg.push_smear_hold_s
 

@@ -219,3 +219,16 @@ def test_push_after_a_fast_move_still_fires():
         return hand(200 + 4 * 40 * u, 240, 40 * np.interp(t, [1.1, 1.5], [1.0, 1.7]))
 
     assert names(trajectory(fn, 2.5)) == ["push"]
+
+
+def test_a_smeared_wave_about_the_wrist_is_not_a_push():
+    # a 2 Hz wave pivoting about the wrist (the palm centre stays, the fingertips sweep) in dim
+    # light: at each fast mid-swing the landmarks come out 0.65x the hand; when it stops, its
+    # true size is no push
+    def fn(t):
+        if t >= 1.5:
+            return hand(320, 240, 40)
+        ph = 2 * np.pi * 2.0 * t
+        return hand(320, 240, 40 * (1 - 0.35 * abs(np.cos(ph))), angle_deg=25 * np.sin(ph))
+
+    assert "push" not in names(trajectory(fn, 3.0))
