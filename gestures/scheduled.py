@@ -225,11 +225,18 @@ class ScheduledTracker:
             if self._primary is None:
                 return False
             if self._refresh(pic, self._primary):
-                return True
-            if self._primary.hand is not None and self._primary.hand.is_open:
+                if self._primary.hand.is_open or not self._holding():
+                    return True
+                # a bare detection promoted while waiting for a lost open hand turned out a fist
+                self._secondary.append(self._primary)
+            elif self._primary.hand is not None and self._primary.hand.is_open:
                 self._open_lost = self._n
             self._primary = None
         return False
+
+    def _holding(self) -> bool:
+        """Whether an open primary was lost less than HOLD_FRAMES ago (no fist is promoted)."""
+        return self._n - self._open_lost <= HOLD_FRAMES
 
     def _refresh(self, pic: _Picture, tr: _Track) -> bool:
         """The landmark model on a track's square; a hand just detected gets up to `settle`
@@ -304,8 +311,7 @@ class ScheduledTracker:
         no fist is promoted: in dim light a waving hand drops out in every fast swing, and a
         signer's fist promoted then held the primary place while the detector looked every
         third frame only (dim3_06); meanwhile the detector runs on every frame."""
-        ok = [tr for tr in self._secondary if tr.hand is None or tr.hand.is_open
-              or self._n - self._open_lost > HOLD_FRAMES]
+        ok = [tr for tr in self._secondary if tr.hand is None or tr.hand.is_open or not self._holding()]
         if not ok:
             return
         best = max(ok, key=lambda tr: -1.0 if tr.hand is None else score(tr.hand))

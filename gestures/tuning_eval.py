@@ -31,7 +31,7 @@ FPS = 30.0
 # plain: MediaPipe's landmarker on a 640-wide picture; scheduled: our own detection schedule
 # (gestures.scheduled) on the same picture; zoom: the plain one plus the small-hand finder
 TRACKERS = ("plain", "scheduled", "zoom")
-VERSIONS = {"zoom": "4", "scheduled": "6"}  # part of the cache key: a changed tracker tracks again
+VERSIONS = {"zoom": "4", "scheduled": "7"}  # part of the cache key: a changed tracker tracks again
 
 
 def _tag(tracker_kind: str) -> str:

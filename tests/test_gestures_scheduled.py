@@ -189,3 +189,12 @@ def test_a_fist_primary_lets_the_detector_look_on_alternate_frames():
     assert all(det[i] + det[i + 1] >= 1 for i in range(2, 20))
     first = next(i for i, hs in enumerate(out) if any(h.is_open for h in hs))
     assert first <= 23 and all(hs[0].is_open for hs in out[first + 1:])
+
+
+def test_a_fist_first_detected_while_a_lost_open_hand_is_waited_for_is_not_promoted():
+    # the fist comes into view just as the waving hand drops out: its bare detection, refined,
+    # turns out a fist and goes back to the secondaries
+    fist = (150, 420, 45, False)
+    out, _ = run(lambda i: ([fist] if i >= 30 else []) + ([] if 30 <= i < 36 else [(330, 240, 50)]), 60)
+    assert all(hs == [] for hs in out[30:36])
+    assert all(hs[0].is_open and abs(hs[0].palm_width - 50) < 3 for hs in out[36:])
