@@ -166,7 +166,8 @@ class PushDetector:
         fresh = s.t < self._settle.end
         if fresh:
             self._settle.seen = max(self._settle.seen, s.pw)
-        self._samples.append((s, self._settle, self._smeared(s)))
+        smeared = self._smeared(s)
+        self._samples.append((s, self._settle, smeared))
         keep = max(cfg.push_window_s, 0.2)
         while self._samples and self._samples[0][0].t < s.t - keep:
             self._samples.popleft()
@@ -174,6 +175,11 @@ class PushDetector:
             self._rearm(s)
             return False
         if fresh or s.t - self._start < cfg.push_min_track_s or not s.open or not s.inside:
+            return False
+        if smeared:
+            # a push comes closer, not sideways: a size that jumps while the hand sweeps is the
+            # landmarks catching up (a small first detection snapping to the hand's size in a
+            # wave's swing, which came back over its start: near4_13 with the scheduled tracker)
             return False
         base, base_pw = self._base()
         if base is None or not base.inside or base_pw <= 0 or s.pw / base_pw < cfg.push_min_growth:

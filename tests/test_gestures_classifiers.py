@@ -232,3 +232,13 @@ def test_a_smeared_wave_about_the_wrist_is_not_a_push():
         return hand(320, 240, 40 * (1 - 0.35 * abs(np.cos(ph))), angle_deg=25 * np.sin(ph))
 
     assert "push" not in names(trajectory(fn, 3.0))
+
+
+def test_a_size_that_snaps_up_in_a_fast_swing_is_not_a_push():
+    # the landmarks of a still hand stay 0.72x its size for a second, then snap to it during the
+    # first fast swing of a wave, which comes back over where the hand rested: not a push
+    def fn(t):
+        x = 320 + 60 * np.sin(2 * np.pi * 1.3 * (t - 1.0)) if t >= 1.0 else 320
+        return hand(x, 240, 41 if t >= 1.15 else 29.5)
+
+    assert "push" not in names(trajectory(fn, 2.5))
