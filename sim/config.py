@@ -85,6 +85,7 @@ class PhysicsConfig:
     clamp_negative_pressure: bool = True
     external_force: bool = False
     deterministic: bool = True
+    energy_budget: bool = False  # the force pass adds up each term's work (sim/forces.py)
     max_neighbours: int = 64
     # fluid
     spacing: float = 0.02
@@ -153,7 +154,7 @@ def _read_physics(cfg: PhysicsConfig, s: dict) -> None:
     _unknown(s, p, {"pressure", "eos", "stiffness", "tait_gamma", "rest_density", "viscosity",
                     "surface_tension", "surface_threshold", "xsph", "gravity", "dt", "cfl",
                     "max_substeps", "clamp_negative_pressure", "external_force", "deterministic",
-                    "max_neighbours", "accepted_density_error", "artificial_viscosity",
+                    "energy_budget", "max_neighbours", "accepted_density_error", "artificial_viscosity",
                     "surface_tension_model", "solver", "density_tolerance", "divergence_tolerance",
                     "max_iterations", "velocity_cfl", "dt_min", "dt_max", "density", "density_diffusion"})
     cfg.pressure = _choice(s, p, "pressure", cfg.pressure, PRESSURE_FORMS)
@@ -190,6 +191,7 @@ def _read_physics(cfg: PhysicsConfig, s: dict) -> None:
     cfg.clamp_negative_pressure = _bool(s, p, "clamp_negative_pressure", cfg.clamp_negative_pressure)
     cfg.external_force = _bool(s, p, "external_force", cfg.external_force)
     cfg.deterministic = _bool(s, p, "deterministic", cfg.deterministic)
+    cfg.energy_budget = _bool(s, p, "energy_budget", cfg.energy_budget)
     cfg.max_neighbours = int(_num(s, p, "max_neighbours", cfg.max_neighbours, 8.0, 256.0))
 
 

@@ -245,6 +245,11 @@ class Fluid:
             **self.solver.scheme.stats(),
         }
 
+    def work(self) -> dict[str, float]:
+        """With physics.energy_budget: the joules each force term (gravity, each unit's pair and
+        particle terms) has done since the build, sim/forces.py; otherwise {}."""
+        return self.solver.scheme.forces.work()
+
 
 def _lerp(a, b, f: float):
     return tuple(x + (y - x) * f for x, y in zip(a, b, strict=True))

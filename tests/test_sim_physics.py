@@ -220,3 +220,24 @@ def test_tait_equation_of_state_holds_a_column():
     bulk = (y > 1.5 * f.h) & (y < y.max() - 2 * f.h)
     assert abs(st.densities[bulk].mean() / 1000.0 - 1.0) < 0.01
     assert (st.pressures >= 0).all() and np.isfinite(st.pressures).all()
+
+
+def test_the_energy_budget_adds_up_to_the_kinetic_energy_change():
+    # a jittered cube in free flight relaxing under its own pressure, with surface tension: the
+    # work of the force terms is the kinetic energy's change
+    f = sim.build(free_drop(surface_tension=0.0728, energy_budget=True))
+    assert sim.build(free_drop()).work() == {}  # off by default, not compiled
+
+    def kinetic(st):
+        return 0.5 * f.mass * float((st.velocities.astype(np.float64) ** 2).sum())
+
+    k0 = kinetic(f.state())
+    for _ in range(5):
+        f.advance(1 / 100)
+    work = f.work()
+    assert set(work) == {"gravity", "StatePressure.pair", "StatePressure.particle",
+                         "CsfSurfaceTension.particle"}
+    assert work["gravity"] == 0.0 and work["StatePressure.particle"] == 0.0  # no gravity, no wall
+    done = sum(work.values())
+    assert abs(work["StatePressure.pair"]) > 1e-6  # the jitter relaxes
+    assert kinetic(f.state()) - k0 == pytest.approx(done, rel=1e-3)

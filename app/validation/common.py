@@ -39,6 +39,7 @@ class SimRun:
     density_error_max: float = 0.0
     max_speed: float = 0.0
     failed: str | None = None  # the SimError message when the run stopped early
+    work_j: dict = field(default_factory=dict)  # each force term's work (physics.energy_budget)
 
 
 def run_scene(scene: dict, t_end: float, frame: float, probe: Callable[[object], dict],
@@ -76,6 +77,7 @@ def run_scene(scene: dict, t_end: float, frame: float, probe: Callable[[object],
     except sim.SimError as e:
         run.failed = str(e)
     run.steps = fluid.stats()["steps"]
+    run.work_j = fluid.work()
     return run
 
 

@@ -11,7 +11,9 @@ omega_2 = sqrt(8 sigma / (rho R^3)) and decays at Lamb's rate 5 nu / R^2 (viscos
 of the detrended ratio (with a hysteresis band against noise): at least 6 crossings and half
 periods within 25 % of their median, or the run is reported as failed. A damped-cosine fit
 gives the decay rate for information. R is the radius of the sphere holding the particles'
-volume.
+volume. The surface-tension force's net work over the run, against the mode's initial kinetic
+energy, is reported beside it (physics.energy_budget): a force that is the gradient of a surface
+energy does none over whole periods, while viscosity takes energy out.
 """
 
 from __future__ import annotations
@@ -139,6 +141,15 @@ def analyse(t: np.ndarray, ratio: np.ndarray, omega_theory: float, decay_theory:
     return out
 
 
+def energy_figures(r, kinetic0: float) -> dict:
+    """The force terms' work over the run against the mode's initial kinetic energy: a
+    surface-tension force that is the gradient of an energy does none net over whole periods."""
+    st = sum(w for k, w in r.work_j.items() if k.endswith("SurfaceTension.particle")
+             or k.endswith("SurfaceTension.pair"))
+    return {"work_j": r.work_j, "kinetic0_j": kinetic0,
+            "surface_tension_work_over_kinetic0": st / kinetic0 if kinetic0 > 0 else None}
+
+
 def settled(level: int, variant: str) -> tuple[np.ndarray, np.ndarray, float]:
     """Positions and densities of the drop after SETTLE periods with the Laplace case's damping
     (a continuity density carries the settled pressure on), and the seconds spent advancing."""
@@ -156,6 +167,7 @@ def settled(level: int, variant: str) -> tuple[np.ndarray, np.ndarray, float]:
 
 def run(level: int, variant: str) -> dict:
     sc = scene(level, variant)
+    sc["physics"]["energy_budget"] = True  # the surface tension's net work, beside the frequency
     s = sc["fluid"]["spacing"]
     info = {}
     x_settled, rho_settled, settle_s = settled(level, variant)
@@ -165,7 +177,9 @@ def run(level: int, variant: str) -> dict:
         r_eff = equivalent_radius(len(x), s)
         w = rayleigh_omega(SIGMA, RHO, r_eff)
         info.update(radius=r_eff, omega=w)
-        fluid.set_particles(x, l2_velocity(x, w, r_eff, AMPLITUDE), rho_settled)
+        v = l2_velocity(x, w, r_eff, AMPLITUDE)
+        info["kinetic0"] = 0.5 * fluid.mass * float((v.astype(np.float64) ** 2).sum())
+        fluid.set_particles(x, v, rho_settled)
 
     def probe(state):
         return {"t": state.time, "ratio": axis_ratio_y(state.positions)}
@@ -182,5 +196,5 @@ def run(level: int, variant: str) -> dict:
     a = analyse(t, y, info["omega"], decay_theory)
     reason = a.pop("reason")
     return row(NAME, variant, r, a["rel_err_omega"], "rel_err_omega_l2", reason=reason,
-               radius=info["radius"], **a, settle_s=round(settle_s, 3),
+               radius=info["radius"], **a, settle_s=round(settle_s, 3), **energy_figures(r, info["kinetic0"]),
                series={"t": thin(t.round(6).tolist()), "ratio": thin(y.round(5).tolist())})

@@ -7,6 +7,8 @@ heights averaged over the last third are compared with the line; H is the fill h
 weight over the base fixes the bottom pressure whatever the compression). The error is the RMS
 deviation over all particles divided by rho0 g H; a line fit gives the slope against -rho0 g,
 and the profile's error (each layer's mean pressure against the line) is reported beside it.
+A settled column is at rest: the rms speed left at the end and the walls' net work over the run
+(physics.energy_budget) are reported too.
 """
 
 from __future__ import annotations
@@ -69,6 +71,7 @@ def hydrostatic_error(y: np.ndarray, p: np.ndarray, rho: float, g: float, height
 
 def run(level: int, variant: str) -> dict:
     sc = scene(level, variant)
+    sc["physics"]["energy_budget"] = True  # what the walls put in, beside the profile
     s = sc["fluid"]["spacing"]
     t_end = SETTLE * H / C
     acc = {"y": None, "p": None, "k": 0}
@@ -83,8 +86,9 @@ def run(level: int, variant: str) -> dict:
                 acc["y"] += y
                 acc["p"] += p
             acc["k"] += 1
+        v2 = (state.velocities.astype(np.float64) ** 2).sum(1)
         return {"t": state.time, "top": float(np.percentile(state.positions[:, 1], 99.0)),
-                "rho_max": float(state.densities.max() / RHO)}
+                "rho_max": float(state.densities.max() / RHO), "rms_speed": float(np.sqrt(v2.mean()))}
 
     r = run_scene(sc, t_end, t_end / 150, probe)
     if r.failed or acc["k"] == 0:
@@ -95,4 +99,7 @@ def run(level: int, variant: str) -> dict:
     top0, top1 = r.samples[0]["top"], r.samples[-1]["top"]
     return row(NAME, variant, r, e["rel_l2"], "rel_l2_pressure", **e,
                surface_drift_spacings=(top1 - top0) / s,
-               density_excess_bottom_theory=G * H / C**2, averaged_samples=acc["k"])
+               density_excess_bottom_theory=G * H / C**2, averaged_samples=acc["k"],
+               # a settled column is at rest: what is left moving, and the walls' net work on it
+               rms_speed_end=r.samples[-1]["rms_speed"], work_j=r.work_j,
+               wall_work_j=r.work_j.get("StatePressure.particle"))

@@ -63,7 +63,8 @@ class DFSPH:
     def __init__(self, cfg: PhysicsConfig, particles, walls, effects: list, motion):
         self.cfg = cfg
         self.projection = Projection(particles, walls, motion)
-        self.forces = ForcePass(particles, effects)  # gravity and the non-pressure units
+        # gravity and the non-pressure units (the budget leaves the pressure solve out)
+        self.forces = ForcePass(particles, effects, cfg.energy_budget)
         prepare = [(u.phase, u.prepare) for u in effects if hasattr(u, "prepare")]
         correct = [(u.phase, u.correct) for u in effects if hasattr(u, "correct")]
         density = [("density", self.projection.factor)]  # density and factor in one pass

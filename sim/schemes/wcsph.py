@@ -17,7 +17,7 @@ class WCSPH:
     def __init__(self, cfg: PhysicsConfig, particles, walls, effects: list, motion):
         self.cfg = cfg
         self.pressure = StatePressure(cfg, particles, walls)
-        self.forces = ForcePass(particles, [self.pressure, *effects])
+        self.forces = ForcePass(particles, [self.pressure, *effects], cfg.energy_budget)
         prepare = [(u.phase, u.prepare) for u in effects if hasattr(u, "prepare")]
         correct = [(u.phase, u.correct) for u in effects if hasattr(u, "correct")]
         pressure = [("density", self.pressure.eos)]
