@@ -144,8 +144,7 @@ def analyse(t: np.ndarray, ratio: np.ndarray, omega_theory: float, decay_theory:
 def energy_figures(r, kinetic0: float) -> dict:
     """The force terms' work over the run against the mode's initial kinetic energy: a
     surface-tension force that is the gradient of an energy does none net over whole periods."""
-    st = sum(w for k, w in r.work_j.items() if k.endswith("SurfaceTension.particle")
-             or k.endswith("SurfaceTension.pair"))
+    st = sum(w for k, w in r.work_j.items() if "SurfaceTension." in k)
     return {"work_j": r.work_j, "kinetic0_j": kinetic0,
             "surface_tension_work_over_kinetic0": st / kinetic0 if kinetic0 > 0 else None}
 
