@@ -80,6 +80,9 @@ class DFSPH:
         self._tolerance = {"pressure": cfg.density_tolerance, "divergence": cfg.divergence_tolerance}
         self.begin_frame()
 
+    def load_densities(self, densities) -> None:
+        """Nothing to carry: DFSPH sums the density every step."""
+
     def dt_limit(self, v_max: float, wall_speed: float) -> tuple[float, str]:
         cfg = self.cfg
         v = v_max + wall_speed

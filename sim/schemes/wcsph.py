@@ -24,18 +24,20 @@ class WCSPH:
         if walls.active:
             pressure.append(("density", self.pressure.wall_pressure))
         self.continuity = ContinuityDensity(cfg, particles, walls) if cfg.density == "continuity" else None
+        # the refresh sums the density (the continuity density starts from it); a substep sums it
+        # again or carries it on
+        summed = [("density", particles.density)]
+        start, density = summed, summed
         if self.continuity is not None:
-            start = [("density", particles.density), ("density", self.continuity.start)]
-            density = [("density", self.continuity.update), *pressure]
-            self.refresh = Passes([*start, *pressure], sort=True)
-        else:
-            density = [("density", particles.density), *pressure]
-            self.refresh = Passes(density, sort=True)
-        self.stages = [Passes([*density, *prepare, ("forces", self.forces.run), ("integrate", motion.kick),
-                               *correct, ("integrate", motion.drift), ("integrate", motion.reduce)],
-                              sort=True)]
+            start = [*summed, ("density", self.continuity.start)]
+            density = [("density", self.continuity.update)]
+        self.refresh = Passes([*start, *pressure], sort=True)
+        self.stages = [Passes([*density, *pressure, *prepare, ("forces", self.forces.run),
+                               ("integrate", motion.kick), *correct, ("integrate", motion.drift),
+                               ("integrate", motion.reduce)], sort=True)]
 
     def load_densities(self, densities) -> None:
+        """Densities of the particles being loaded (None: start from the summed density)."""
         if self.continuity is not None:
             self.continuity.give(densities)
 
