@@ -17,6 +17,32 @@ from gestures.types import PALM, TIPS, WRIST, HandObservation
 WAVE_POINTS = ("palm", "wrist", "tips")
 
 
+def longer(gap: float, limit: float, frame_dt: float = 0.0) -> bool:
+    """Whether a gap between two sightings is longer than `limit`, with half a frame of
+    tolerance: a limit on a frame boundary (0.1 s is three frame steps at 30 fps) otherwise held
+    2 or 3 frames depending on the absolute time stamps ((i + 3) / 30 - i / 30 is above 0.1 for
+    some i, not for others), so a replay shifted in time could give other events."""
+    return gap > limit + 0.5 * frame_dt
+
+
+class FramePeriod:
+    """The frame period of a stream of time stamps: the median of its last `n` steps (0 until
+    one is seen; a step over a tracking gap among them does not move it)."""
+
+    def __init__(self, n: int = 15) -> None:
+        self._steps: deque[float] = deque(maxlen=n)
+        self._last: float | None = None
+        self.dt = 0.0
+
+    def update(self, t: float) -> float:
+        """Feed one time stamp; returns the period so far (s)."""
+        if self._last is not None and t > self._last:
+            self._steps.append(t - self._last)
+            self.dt = sorted(self._steps)[len(self._steps) // 2]
+        self._last = t
+        return self.dt
+
+
 @dataclass
 class Sample:
     """Filtered signals of one hand at time t; positions in pixels, pw = palm width in pixels."""
@@ -54,6 +80,7 @@ class WaveDetector:
         self._prev_t = -math.inf
         self._ext_gap_end: float | None = None  # the extreme was the last sample before a gap ending here
         self._ext_gap_before = 0.0  # how long the hand was lost just before the extreme was seen
+        self._frame_dt = 0.0  # the frame period (half of it is the gap tests' tolerance)
 
     @property
     def samples(self) -> deque[Sample]:
@@ -70,9 +97,11 @@ class WaveDetector:
         self._turns.clear()
         self._last_turn = -math.inf
 
-    def update(self, s: Sample) -> bool:
-        """Feed one sample; True while the recent turning points make a wave."""
+    def update(self, s: Sample, frame_dt: float = 0.0) -> bool:
+        """Feed one sample; True while the recent turning points make a wave. `frame_dt`: the
+        frame period, half of which the gap tests allow for rounding."""
         cfg = self.cfg
+        self._frame_dt = frame_dt
         x, y = s.point(self.point)
         s = Sample(s.t, x, y, s.pw, s.open)
         self._samples.append(s)
@@ -80,7 +109,8 @@ class WaveDetector:
             self._samples.popleft()
         swing = cfg.wave_min_swing * s.pw
         prev_t, self._prev_t = self._prev_t, s.t
-        if self._ext is not None and self._ext.t == prev_t and s.t - prev_t > cfg.reacquire_gap_s:
+        if self._ext is not None and self._ext.t == prev_t and longer(s.t - prev_t, cfg.reacquire_gap_s,
+                                                                       frame_dt):
             self._ext_gap_end = s.t  # lost right after the extreme: the real turn lies in the gap
         gap_before = s.t - prev_t
         if self._dir == 0:
@@ -89,9 +119,11 @@ class WaveDetector:
             if self._hi is None or s.x > self._hi.x:
                 self._hi = s
             if s.x - self._lo.x >= swing:
-                self._dir, self._ext = 1, s
+                self._dir = 1
             elif self._hi.x - s.x >= swing:
-                self._dir, self._ext = -1, s
+                self._dir = -1
+            if self._dir:  # the first extreme: tested as a single sighting as every other one is
+                self._ext, self._ext_gap_end, self._ext_gap_before = s, None, gap_before
         elif self._dir * (s.x - self._ext.x) > 0:
             self._ext, self._ext_gap_end, self._ext_gap_before = s, None, gap_before
         elif self._dir * (self._ext.x - s.x) >= swing:
@@ -112,7 +144,7 @@ class WaveDetector:
     def _isolated(self) -> bool:
         """Whether the current extreme was a single sighting, the hand lost before and after it."""
         gap = self.cfg.reacquire_gap_s
-        return self._ext_gap_end is not None and self._ext_gap_before > gap
+        return self._ext_gap_end is not None and longer(self._ext_gap_before, gap, self._frame_dt)
 
     def _turn(self, p: Sample) -> None:
         cfg = self.cfg
@@ -308,6 +340,7 @@ class GestureClassifier:
         self.last: Sample | None = None
         self.waving = False
         self._episode_turn = -math.inf  # the last reversal of a waving episode carried over
+        self._period = FramePeriod()  # of this hand's samples, when the caller gives none
 
     def reset(self) -> None:
         for w in self.waves:
@@ -335,15 +368,19 @@ class GestureClassifier:
         xs = [p.x for p in self.waves[0].samples if p.t >= self.last.t - span]
         return (max(xs) - min(xs)) / max(self.last.pw, 1e-6) if xs else 0.0
 
-    def update(self, t: float, hand: HandObservation, missed: bool = False) -> list[str]:
+    def update(self, t: float, hand: HandObservation, missed: bool = False,
+               frame_dt: float | None = None) -> list[str]:
         """Feed the followed hand at time t; returns the gestures recognised now. `missed`: the
-        hand was not seen in at least one frame since the last call (the caller sees frames)."""
+        hand was not seen in at least one frame since the last call (the caller sees frames);
+        `frame_dt`: the frame period (the caller sees frames; else taken from these calls)."""
         if self._last_t is not None and t <= self._last_t:
             return []
+        own = self._period.update(t)
+        fdt = own if frame_dt is None else frame_dt
         gap = 0.0 if self._last_t is None else t - self._last_t
-        if gap > self.cfg.max_gap_s:
+        if longer(gap, self.cfg.max_gap_s, fdt):
             self.reset()
-        elif gap > self.cfg.reacquire_gap_s:
+        elif longer(gap, self.cfg.reacquire_gap_s, fdt):
             # a short loss (a fast hand blurred in dim light): the wave carries on across it; the
             # push restarts its size history (what the hand did while lost is not known)
             self.push.reacquire()
@@ -366,7 +403,7 @@ class GestureClassifier:
                    settled=hand.settled)
         self.last = s
         out = []
-        seen = [wd.update(s) for wd in self.waves]  # every detector sees every sample
+        seen = [wd.update(s, fdt) for wd in self.waves]  # every detector sees every sample
         if self.waving:
             # one event per waving episode, whichever point saw it; it ends when the hand stops
             if t - max([wd.last_turn for wd in self.waves] + [self._episode_turn]) > self.cfg.wave_end_s:

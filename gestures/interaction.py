@@ -12,7 +12,7 @@ import numpy as np
 
 from confcheck import Table
 from gestures import camera
-from gestures.classifiers import GestureClassifier
+from gestures.classifiers import FramePeriod, GestureClassifier, longer
 from gestures.config import DEFAULT, GestureConfig
 from gestures.types import Control, GestureEvent, HandObservation
 
@@ -124,6 +124,7 @@ class Interaction:
         self._target: np.ndarray | None = None
         self._raw_prev: tuple[float, np.ndarray] | None = None
         self._last_t: float | None = None
+        self._period = FramePeriod()  # every gap test allows half a frame for rounding
 
     def _pick(self, hands: list[HandObservation]) -> HandObservation | None:
         if not hands:
@@ -159,10 +160,10 @@ class Interaction:
         two frames had been restarted by a signer's hand taken in the gap)."""
         if self._last_seen is None or self._last_t is None:
             return False
-        gap = self._last_t - self._last_seen
-        if prev.is_open and gap <= self.cfg.hold_lost_s:
+        gap, fdt = self._last_t - self._last_seen, self._period.dt
+        if prev.is_open and not longer(gap, self.cfg.hold_lost_s, fdt):
             return True  # dropped for a frame or two, whatever it was doing
-        return self._moving(prev) and gap <= self.cfg.max_gap_s
+        return self._moving(prev) and not longer(gap, self.cfg.max_gap_s, fdt)
 
     def _moving(self, prev: HandObservation) -> bool:
         """Whether the followed hand is open and was, when last seen, sweeping sideways (fast, or
@@ -187,6 +188,7 @@ class Interaction:
         cfg = self.cfg
         dt = 0.0 if self._last_t is None else max(t - self._last_t, 0.0)
         self._last_t = t
+        self._period.update(t)
         hand = self._pick(hands or [])
         events: list[GestureEvent] = []
         if hand is not None:
@@ -201,12 +203,12 @@ class Interaction:
                 self._sweep = dx / (max(hand.palm_width, 1e-6) * (t - self._last_seen))
             self._followed = hand
             self._last_seen = t
-            for g in self.classifier.update(t, hand, missed=self._missed):
+            for g in self.classifier.update(t, hand, missed=self._missed, frame_dt=self._period.dt):
                 events.append(GestureEvent(t=t, gesture=g, frame=frame))
             self._missed = False
         else:
             self._missed = True
-            if self._last_seen is not None and t - self._last_seen > cfg.max_gap_s:
+            if self._last_seen is not None and longer(t - self._last_seen, cfg.max_gap_s, self._period.dt):
                 self._followed = None
         for ev in events:
             if ev.gesture == "wave" and self.state == IDLE:

@@ -293,3 +293,47 @@ def test_a_single_sighting_turn_inside_a_wave_does_not_end_its_episode():
     turn = 0.3 + 2.25 / 1.5
     gaps = ((turn - 0.2, turn - 0.017), (turn + 0.017, turn + 0.2))
     assert names(trajectory(wave_fn(1.5, 0.8), 4.5, gaps=gaps)) == ["wave"]
+
+
+def _shifted(traj, k):
+    """The same trajectory k frames later (the time stamps of a replay that starts elsewhere)."""
+    return [((round(t * 30) + k) / 30, hs) for t, hs in traj]
+
+
+def test_a_push_lost_for_two_frames_is_bridged_whatever_the_time_stamps():
+    # a push lost for two frames past 1.2x, found again larger: across a gap of three frame
+    # steps (0.1 s give or take rounding: (i + 3) / 30 - i / 30 is above 0.1 for some i) the
+    # sizes from before stay the base and it fires; a history restarted there counts its first
+    # 0.25 s as the largest size seen and misses it. The same at every start frame.
+    push = push_fn(1.0, 1.6, 1.0, 1.5, pw=40)
+    base = trajectory(push, 2.5)
+    gap = next(i for i, (t, _) in enumerate(base) if push(t).palm_width > 1.2 * 40)
+    traj = [(t, [] if gap <= i < gap + 2 else hs) for i, (t, hs) in enumerate(base)]
+    assert [k for k in range(40) if names_missed(_shifted(traj, k)) != ["push"]] == []
+
+
+def test_a_wave_turn_lost_for_two_frames_either_side_counts_whatever_the_time_stamps():
+    # a dim wave seen at each turn in one frame, lost for two frames either side of it: that is
+    # no single sighting between losses over 0.1 s, and the wave is found at every start frame
+    base = trajectory(wave_fn(1.25, 0.8, pw=50), 3.0)
+    xs = [hs[0].palm_center_px[0] for _, hs in base]
+    turns = [i for i in range(1, len(xs) - 1) if (xs[i] - xs[i - 1]) * (xs[i + 1] - xs[i]) < 0]
+    assert len(turns) >= 3
+    lost = {j for i in turns for j in (i - 2, i - 1, i + 1, i + 2)}
+    traj = [(t, [] if i in lost else hs) for i, (t, hs) in enumerate(base)]
+    got = {k: names_missed(_shifted(traj, k)) for k in range(40)}
+    assert {k: g for k, g in got.items() if g != ["wave"]} == {}
+
+
+def test_a_single_sighting_first_extreme_is_no_turn():
+    # the first extreme of a run is tested as a single sighting too: a small hand seen steadily,
+    # then once a palm width off between two losses, then steadily again swinging back: the
+    # jump across the gaps is no turn, so two swings later there is still no wave
+    pw = 28.0
+    seen = {i: 285.0 for i in range(6)}
+    seen[12] = 310.0
+    seen.update({i: 290.0 - 2.0 * (i - 20) for i in range(20, 25)})
+    seen.update({i: 305.0 for i in range(30, 35)})
+    wd = WaveDetector()
+    got = [wd.update(Sample(i / 30, seen[i], 215.0, pw, True)) for i in sorted(seen)]
+    assert not any(got)

@@ -243,3 +243,16 @@ def test_a_waving_hand_that_closes_is_still_that_hand():
     _, outs = run(traj)
     assert all(o.hand is not None for _, o in outs)
     assert [e.gesture for _, o in outs for e in o.events] == ["wave"]
+
+
+def test_the_wait_for_a_lost_hand_does_not_depend_on_the_time_stamps():
+    # a still open hand lost for three frames (0.1 s after its last sighting in the third) while
+    # another, smaller open hand is in view: it is waited for through all three, at every
+    # start frame ((i + 3) / 30 - i / 30 is above 0.1 for some i: the wait had held 2 or 3 frames)
+    held = []
+    for k in range(40):
+        traj = [((i + k) / 30, ([] if 20 <= i < 23 else [hand(320, 240, 55)]) + [hand(150, 400, 50)])
+                for i in range(40)]
+        _, outs = run(traj)
+        held.append(sum(1 for _, o in outs[20:23] if o.hand is None))
+    assert held == [3] * 40
