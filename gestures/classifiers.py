@@ -358,8 +358,11 @@ class GestureClassifier:
         `other` followed): a wave that goes on while tracking hops between hands is one wave."""
         if other.waving:
             self.waving = True
-            self._episode_turn = max([self._episode_turn] + [wd.last_turn for wd in other.waves]
-                                     + [other._episode_turn])
+            self._episode_turn = max(self._episode_turn, other._episode_end())
+
+    def _episode_end(self) -> float:
+        """The latest turn of the waving episode (an episode ends wave_end_s after it)."""
+        return max([wd.last_turn for wd in self.waves] + [self._episode_turn])
 
     def sideways(self, span: float) -> float:
         """How far the filtered palm centre ranged sideways over the last `span` s (palm widths)."""
@@ -379,7 +382,14 @@ class GestureClassifier:
         fdt = own if frame_dt is None else frame_dt
         gap = 0.0 if self._last_t is None else t - self._last_t
         if longer(gap, self.cfg.max_gap_s, fdt):
+            # lost too long to bridge: filters and histories restart, but a waving episode under
+            # way, lost for no longer than wave_end_s, goes on for wave_end_s from here (its
+            # turns while lost were not seen; the restarted detectors need a swing and a half to
+            # confirm one: a dim wave lost for 0.7 s and waved on had counted twice)
+            carry = self.waving and gap <= self.cfg.wave_end_s
             self.reset()
+            if carry:
+                self.waving, self._episode_turn = True, t
         elif longer(gap, self.cfg.reacquire_gap_s, fdt):
             # a short loss (a fast hand blurred in dim light): the wave carries on across it; the
             # push restarts its size history (what the hand did while lost is not known)
@@ -406,7 +416,7 @@ class GestureClassifier:
         seen = [wd.update(s, fdt) for wd in self.waves]  # every detector sees every sample
         if self.waving:
             # one event per waving episode, whichever point saw it; it ends when the hand stops
-            if t - max([wd.last_turn for wd in self.waves] + [self._episode_turn]) > self.cfg.wave_end_s:
+            if t - self._episode_end() > self.cfg.wave_end_s:
                 self.waving = False
                 for wd in self.waves:
                     wd.clear()

@@ -337,3 +337,11 @@ def test_a_single_sighting_first_extreme_is_no_turn():
     wd = WaveDetector()
     got = [wd.update(Sample(i / 30, seen[i], 215.0, pw, True)) for i in sorted(seen)]
     assert not any(got)
+
+
+def test_a_wave_lost_for_longer_than_the_bridge_is_still_one_wave():
+    # dim light: the waving hand is lost for 0.7 s in the middle of a long wave (longer than the
+    # 0.5 s a gap is bridged: the histories restart) and waves on: the episode under way goes on
+    # (no turn for under wave_end_s), so it is one wave; after a longer pause it is a new one
+    assert names(trajectory(wave_fn(1.5, 0.8), 5.0, gaps=((2.0, 2.7),))) == ["wave"]
+    assert names(trajectory(wave_fn(1.5, 0.8), 5.5, gaps=((2.0, 3.4),))) == ["wave", "wave"]
