@@ -17,7 +17,9 @@ rho0 on the outer layer). With surface tension that layer must carry the Laplace
 packs itself denser than the bulk (a "skin"); in a column it leaves the top layers at negative,
 clamped pressure. The continuity density starts at the rest density there and changes only with
 the flow. Initial densities are the summed ones, raised to the rest density where the kernel is
-cut off (a fluid at rest is at its rest density); a particle with no neighbours keeps the rest
+cut off (a fluid at rest is at its rest density); a column standing on the floor starts at its
+hydrostatic density (sim/seeding.py seeds it compressed by its weight, so that a resting fluid
+does not first sink and ring); a particle with no neighbours keeps the rest
 density (or its summed one against a wall), so spray carries no pressure memory.
 """
 
@@ -40,25 +42,36 @@ class ContinuityDensity:
         self.hydro = cfg.rest_density / cfg.stiffness  # rho0 / c^2
         self.eps = 0.01 * cfg.h * cfg.h
         self.given = ti.field(ti.i32, shape=())  # 1: start from densities loaded with the particles
+        self.excess = ti.field(ti.f32, shape=particles.capacity)  # hydrostatic, on a fresh start
+        particles.keep(self.excess)
 
-    def give(self, densities: np.ndarray | None) -> None:
-        """Densities of the particles being loaded (in their order), or None to start afresh."""
+    def give(self, densities: np.ndarray | None, excess: np.ndarray | None = None) -> None:
+        """Densities of the particles being loaded (in their order), or None to start afresh:
+        from the summed density, or rho0 + `excess` where that is > 0 (fluid resting on the floor)."""
         self.given[None] = int(densities is not None)
+        r = np.zeros(self.P.capacity, np.float32)
+        e = np.zeros(self.P.capacity, np.float32)
         if densities is not None:
-            r = np.zeros(self.P.capacity, np.float32)
             r[: len(densities)] = densities
-            self.rho.from_numpy(r)
+        elif excess is not None:
+            e[: len(excess)] = excess
+        self.rho.from_numpy(r)
+        self.excess.from_numpy(e)
 
     @ti.func
     def start(self, n, dt):
         """After a summation pass (Particles.density): the carried density of loaded particles,
-        given or the summed one (at least the rest density: where the kernel is cut off)."""
+        given, or the summed one (at least the rest density: where the kernel is cut off), or in
+        a column resting on the floor its hydrostatic density (as the summed one, but exact at
+        the walls and the surface too)."""
         P = self.P
         ti.loop_config(serialize=P.serial_light)
         for i in range(n):
             r = self.rho[i]
             if self.given[None] == 0:
                 r = ti.max(P.rho[i], P.rho0)
+                if self.excess[i] > 0.0:  # a resting column: its hydrostatic density
+                    r = P.rho0 + self.excess[i]
             self.rho[i] = r
             P.rho[i] = r
 

@@ -115,4 +115,4 @@ class Solver:
         P.v.from_numpy(v)
         P.ids.from_numpy(np.arange(cap, dtype=np.int32))
         P.acc.from_numpy(np.zeros((cap, 3), np.float32))
-        self.scheme.load_densities(densities)
+        self.scheme.load_densities(densities, positions)

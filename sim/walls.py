@@ -53,10 +53,16 @@ class Walls:
         self.c_acc = ti.Vector.field(3, ti.f32, shape=())
 
     def _table(self, cfg: PhysicsConfig) -> np.ndarray:
+        # WCSPH's walls push back through the pressure their G builds up (continuity) and
+        # mirror, so G must keep growing as a particle nears the wall (wall particles at the
+        # centroids); DFSPH solves each step for the summed density with G as its first-order
+        # prediction, and the centroids' steeper G near the wall overshoots that solve against
+        # a moving wall (a glass swept at the kiosk's speed cap: peak 3.0 % against 2.1 %)
+        centroids = cfg.solver == "wcsph"
         if self.kind == "glass":
-            return wall_tables.glass_table(float(self.radius), float(cfg.h), float(cfg.spacing))
+            return wall_tables.glass_table(float(self.radius), float(cfg.h), float(cfg.spacing), centroids)
         if self.kind == "box":
-            return wall_tables.box_table(float(cfg.h), float(cfg.spacing))
+            return wall_tables.box_table(float(cfg.h), float(cfg.spacing), centroids)
         return np.zeros((1, 1, 1, wall_tables.VALUES), np.float32)
 
     # --- pose -------------------------------------------------------------------------------------
@@ -232,13 +238,10 @@ class Walls:
             mq = vec3(0.0)
             for k, l in ti.static(ti.ndrange(3, 3)):
                 mq[l] += self._lookup(uvw, 4 + 3 * k + l) * q[k]
+            # all of it, the part along a side wall too: the mirror particles stand in for the
+            # neighbours the wall cuts off, whose pressure rises with depth; without that part a
+            # side wall's first layer lacks a fifth of its support and the column churns
             f = (pi + pw) * g + rhoi * mq
-            # free-slip walls push along their normals only: drop the axes whose wall is out of
-            # reach (a side wall's part along itself would carry some of the column's weight,
-            # which then no longer reaches the floor)
-            for k in ti.static(range(3)):
-                if uvw[k] >= 1.0 or (ti.static(self.kind == "glass" and k == 2)):
-                    f[k] = 0.0
             a = -(self.rho0 / (rhoi * rhoi)) * (ax @ f)
         return a
 

@@ -67,3 +67,24 @@ def test_glass_side_wall_tends_to_a_plane_for_a_wide_glass():
     assert wide[k, -1, 0, 0] == pytest.approx(box[k, -1, -1, 0], rel=0.02)
     # a narrow glass's curved side takes more of the kernel than a plane would
     assert narrow[k, -1, 0, 0] > wide[k, -1, 0, 0] * 1.05
+
+
+def test_the_floor_pushes_harder_the_nearer_a_particle_comes():
+    # wall particles at the centroids of the cells' solid parts: the floor's gradient share keeps
+    # growing below half a spacing (with them at the cells' centres it stays flat there, and a
+    # first layer could sit on the floor at its resting pressure); at the resting layers the two
+    # agree
+    n = wt.table_points(H, S)
+    far = n - 1
+    gy = [-wt.box_table(H, S)[far, k, far, 2] for k in range(n)]
+    flat = [-wt.box_table(H, S, centroids=False)[far, k, far, 2] for k in range(n)]
+    half = (n - 1) // (2 * int(np.ceil(H / S)))  # the sample at half a spacing
+    assert all(a > b for a, b in zip(gy[:half], gy[1:half + 1], strict=True))
+    assert np.ptp(flat[:half + 1]) < 1e-6
+    assert gy[half] == pytest.approx(flat[half], rel=1e-6)
+    assert gy[0] > 1.5 * gy[half]
+    for tab in (wt.box_table(H, S), wt.glass_table(0.2, H, S)):
+        rest = tab[far, half] if tab.shape[2] == 1 else tab[far, half, far]
+        ref = (wt.box_table(H, S, centroids=False)[far, half, far] if tab.shape[2] > 1
+               else wt.glass_table(0.2, H, S, centroids=False)[far, half])
+        np.testing.assert_allclose(rest, ref, atol=1e-6)

@@ -2,8 +2,10 @@
 
 A square column (H = 0.5 m, width 0.2 m) in a box, with c = 10 sqrt(g H) (density excess 1 % at
 the bottom) and Monaghan's artificial viscosity (alpha 0.2) against the ringing, settles for
-60 H / c. Particle pressures and
-heights averaged over the last third are compared with the line; H is the fill height (the
+60 H / c. It starts as water at rest does, squeezed by its weight (sim/seeding.py: the lattice
+compressed layer by layer, the carried density hydrostatic), so what is measured is whether the
+walls and the pressure force hold that state. Particle pressures and heights averaged over the
+last third are compared with the line; H is the fill height (the
 weight over the base fixes the bottom pressure whatever the compression). The error is the RMS
 deviation over all particles divided by rho0 g H; a line fit gives the slope against -rho0 g,
 and the profile's error (each layer's mean pressure against the line) is reported beside it.

@@ -90,7 +90,7 @@ class DFSPH:
         self.step_scale = 1.0  # the density-peak guard's share of the velocity CFL's step
         self.begin_frame()
 
-    def load_densities(self, densities) -> None:
+    def load_densities(self, densities, positions) -> None:
         """Nothing to carry: DFSPH sums the density every step. Fresh particles: the step's
         density-peak guard starts afresh (a reset scene runs as it did the first time)."""
         self.step_scale = 1.0

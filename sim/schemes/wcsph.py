@@ -11,6 +11,7 @@ from sim.continuity import ContinuityDensity
 from sim.forces import ForcePass
 from sim.pressure import StatePressure
 from sim.schemes import Passes
+from sim.seeding import hydrostatic_excess
 
 
 class WCSPH:
@@ -36,10 +37,12 @@ class WCSPH:
                                ("integrate", motion.kick), *correct, ("integrate", motion.drift),
                                ("integrate", motion.reduce)], sort=True)]
 
-    def load_densities(self, densities) -> None:
-        """Densities of the particles being loaded (None: start from the summed density)."""
+    def load_densities(self, densities, positions) -> None:
+        """Densities of the particles being loaded (None: start from the summed density, with
+        the hydrostatic density of fluid resting on the floor)."""
         if self.continuity is not None:
-            self.continuity.give(densities)
+            excess = None if densities is not None else hydrostatic_excess(self.cfg, positions)
+            self.continuity.give(densities, excess)
 
     def dt_limit(self, v_max: float, wall_speed: float) -> tuple[float, str]:
         cfg = self.cfg
