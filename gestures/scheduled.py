@@ -16,8 +16,10 @@ HandLandmarkCpu subgraphs, full models) and the schedule is ours:
   becomes the primary (an open hand over a fist as soon as it scores more; a fist never over
   an open hand);
 - while no hand is tracked the detector runs on every frame (a hand that comes in is found at
-  once, the same cost as MediaPipe's loop then), and so it does for `HOLD_FRAMES` after an open
-  primary was lost, when no fist is promoted (a blurred wave drops out for a few frames);
+  once, the same cost as MediaPipe's loop then); for `HOLD_FRAMES` after an open primary was
+  lost (a blurred wave drops out for a few frames) no fist is promoted, nor an open hand that
+  neither continues it nor outscores it, and the landmark model looks for it along its last
+  motion on alternate frames, the detector on the others;
 - the largest new hand a detection finds gets its landmarks in the same frame;
 - while the primary is a fist (it cannot gesture) the detector runs instead of its landmarks
   on alternate frames.
@@ -29,6 +31,7 @@ is reported only in the frames where its landmarks were refreshed.
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 
@@ -52,6 +55,21 @@ STILL_RATE = DEFAULT.push_rearm_rate
 SQUARE_PER_PALM = 3.5
 REFINE_MARGIN = 0.8
 HOLD_FRAMES = 15  # after an open primary is lost, no fist is promoted for this long (0.5 s at 30 fps)
+# ... and its square, moved on in the direction of its last motion by GHOST_STEPS palm widths in
+# turn (a wave's swing is 1.2-2.6 palm widths), gets the landmark model on alternate frames (the detector on
+# the others): a fast dim wave is found by the detector at one of its turns only, where the
+# background is plain, and lost in the swing away from it
+GHOST_STEPS = (0.75, 1.5, 2.25)
+GHOST_REACH = 2.5  # a hand within a palm width of the way it went, so far on, continues it
+# the interaction's own wait: while the lost hand is looked for, another open hand takes the
+# primary place only if it continues the lost one (within reach, about its size) or scores this
+# much more (a signer's open hand promoted in a waving hand's blur held the place for 30 frames)
+SAME_HAND_SIZE = DEFAULT.same_hand_size_ratio
+HOLD_STILL_FRAMES = round(DEFAULT.hold_lost_s * 30)  # the wait after a still open primary was lost
+# the lost hand's size for that: the largest of its last RECENT landmark runs (a blurred dim hand
+# reads up to 20 % small as it speeds up, just before it is lost: 31 -> 27 px, and a signer's
+# 35 px hand then outscored it)
+RECENT = 5
 
 _DETECT = """
 input_stream: "image"
@@ -112,6 +130,8 @@ class _Track:
     hand: HandObservation | None = None  # its last landmarks (None: a detection not yet refined)
     at: int = 0  # the frame of those landmarks
     still: bool = False  # it barely moved or changed size between its last two landmark runs
+    step: tuple[float, float] = (0.0, 0.0)  # its palm centre's motion per frame (pixels), last two runs
+    sizes: tuple[float, ...] = ()  # its palm widths of the last RECENT landmark runs
 
 
 def score(h: HandObservation) -> float:
@@ -216,6 +236,7 @@ class ScheduledTracker:
         self._turn = 0
         self._owed = False  # an extra turn put off to the next frame (a still primary skips it)
         self._open_lost = -HOLD_FRAMES - 1  # the frame an open primary was last lost
+        self._ghost: _Track | None = None  # that primary, looked for along its motion while holding
         self.stats = {"landmarks": 0, "detect": 0, "frames": 0, "skipped": 0}
 
     def observe(self, frame: Frame) -> list[HandObservation]:
@@ -250,8 +271,9 @@ class ScheduledTracker:
             due, self._owed = self._owed or self._n % self.extra_every == 0, False
             out = self._extra(pic) if due else []
         elif not self._follow(pic):  # nothing tracked (or waiting for a lost open hand): look
-            out = self._detect(pic, refine=False)
-            self._follow(pic)
+            if not self._seek(pic):
+                out = self._detect(pic, refine=False)
+                self._follow(pic)
         elif self._n % self.extra_every == 0 or self._owed:
             # a still primary's next frame is skipped: the turn waits for it (one model run a frame)
             self._owed = self._skips(self._primary, ahead=1) and not self._owed
@@ -264,19 +286,81 @@ class ScheduledTracker:
         """The landmark model on the primary; if it is gone, on the strongest secondary (one try:
         the rest wait for their turn). False when no hand is tracked."""
         for _ in range(2):
-            if self._primary is None:
+            promoted = self._primary is None
+            if promoted:
                 self._promote()
             if self._primary is None:
                 return False
             if self._refresh(pic, self._primary):
-                if self._primary.hand.is_open or not self._holding():
+                if not promoted or self._continues(self._primary.hand):
                     return True
-                # a bare detection promoted while waiting for a lost open hand turned out a fist
+                # a bare detection promoted while waiting for a lost open hand turned out a fist,
+                # or another open hand that neither continues it nor outscores it by TAKEOVER
                 self._secondary.append(self._primary)
             elif self._primary.hand is not None and self._primary.hand.is_open:
-                self._open_lost = self._n
+                self._open_lost, self._ghost = self._n, self._primary
             self._primary = None
         return False
+
+    def _continues(self, h: HandObservation) -> bool:
+        """Whether a hand may take the primary place now: any, unless an open primary was lost
+        less than HOLD_FRAMES ago; then no fist, and for HOLD_FRAMES after a moving one was lost
+        (HOLD_STILL_FRAMES after a still one: the interaction's own waits) only an open hand
+        that continues it (within SAME_HAND_SIZE of its size, within one palm width of the way
+        it went, GHOST_REACH palm widths on from where it was lost) or one that scores TAKEOVER
+        x more; its size is the largest of its last RECENT runs."""
+        if not self._holding():
+            return True
+        if not h.is_open:
+            return False
+        g = self._ghost
+        if g is None or g.hand is None or self._n - self._open_lost > (
+                HOLD_STILL_FRAMES if g.still else HOLD_FRAMES):
+            return True
+        size = max(g.sizes or (g.hand.palm_width,))
+        if score(h) >= TAKEOVER * size:
+            return True
+        k = h.palm_width / max(size, 1e-6)
+        if max(k, 1.0 / max(k, 1e-6)) > SAME_HAND_SIZE:
+            return False
+        # near the way it went: within a palm width of the segment from where it was lost to
+        # GHOST_REACH palm widths on (a hand found behind it, or off to the side, is another)
+        a, b = g.hand.palm_center_px, self._ahead(g, GHOST_REACH)
+        ab = b - a
+        u = float(np.clip(np.dot(h.palm_center_px - a, ab) / max(float(np.dot(ab, ab)), 1e-9), 0.0, 1.0))
+        return float(np.linalg.norm(h.palm_center_px - (a + u * ab))) <= size
+
+    def _ahead(self, g: _Track, reach: float) -> np.ndarray:
+        """A lost track's palm centre moved `reach` palm widths on in the direction of its last
+        motion (where it was, if it hardly moved: under STILL_SPEED)."""
+        d = np.array(g.step)
+        n = float(np.linalg.norm(d))
+        if n * 30.0 < STILL_SPEED * g.hand.palm_width:
+            return g.hand.palm_center_px
+        return g.hand.palm_center_px + d / n * reach * g.hand.palm_width
+
+    def _seek(self, pic: _Picture) -> bool:
+        """On alternate frames while a lost open primary is waited for, the landmark model on its
+        square moved on in the direction of its last motion (GHOST_STEPS palm widths in turn):
+        the palm detector finds a blurred dim hand over a busy background late or never (a fast
+        dim wave was found at one of its turns only), the landmark model on a square near it
+        does. A hand found there that does not continue the lost one joins the secondaries.
+        True when the frame's model run went to this."""
+        g = self._ghost
+        if g is None or g.hand is None or not self._holding() or (self._n - self._open_lost) % 2 == 0:
+            return False
+        k = (self._n - self._open_lost) // 2
+        dx, dy = self._ahead(g, GHOST_STEPS[k % len(GHOST_STEPS)]) - g.hand.palm_center_px
+        W, H = pic.size
+        roi = copy.deepcopy(g.roi)
+        roi.x_center, roi.y_center = g.roi.x_center + float(dx) / W, g.roi.y_center + float(dy) / H
+        tr = _Track(roi)
+        if self._refresh(pic, tr):
+            if self._continues(tr.hand):
+                tr.step, self._primary, self._ghost = g.step, tr, None
+            else:
+                self._secondary = ([tr] + self._secondary)[:MAX_SECONDARY]
+        return True
 
     def _skips(self, p: _Track | None, ahead: int = 0) -> bool:
         """Whether the primary's landmark run is skipped in this frame (or `ahead` frames on)."""
@@ -309,6 +393,10 @@ class ScheduledTracker:
         if hand is None:
             return False
         tr.still = not fresh and _still(tr.hand, hand, self._n - tr.at)
+        if not fresh:
+            d = (hand.palm_center_px - tr.hand.palm_center_px) / max(self._n - tr.at, 1)
+            tr.step = (float(d[0]), float(d[1]))
+        tr.sizes = (*tr.sizes, hand.palm_width)[-RECENT:] if not fresh else (hand.palm_width,)
         tr.hand, tr.roi, tr.at = hand, roi, self._n
         return True
 
@@ -376,7 +464,7 @@ class ScheduledTracker:
         no fist is promoted: in dim light a waving hand drops out in every fast swing, and a
         signer's fist promoted then held the primary place while the detector looked every
         third frame only (dim3_06); meanwhile the detector runs on every frame."""
-        ok = [tr for tr in self._secondary if tr.hand is None or tr.hand.is_open or not self._holding()]
+        ok = [tr for tr in self._secondary if tr.hand is None or self._continues(tr.hand)]
         if not ok:
             return
         best = max(ok, key=lambda tr: -1.0 if tr.hand is None else score(tr.hand))

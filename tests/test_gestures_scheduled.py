@@ -105,13 +105,16 @@ def test_a_smaller_hand_stays_secondary_and_is_reported_on_its_turns():
     assert len(small) >= 90 // 9 - 1 and all(abs(out[i][1].palm_width - 40) < 3 for i in small)
 
 
-def test_a_lost_primary_hands_over_to_a_tracked_secondary_at_once():
-    out, _ = run(lambda i: [(200 + 4 * i, 240, 80)] * (i < 40) + [(120, 240, 50)], 60)
-    assert [len(hs) for hs in out[40:]] == [1] * 20
-    assert all(abs(hs[0].palm_width - 50) < 3 for hs in out[40:])
-    # a still hand is measured on alternate frames: it may be reported once more as last seen
+def test_a_lost_primary_hands_over_to_a_tracked_secondary_after_the_interactions_wait():
+    # a moving open hand lost: the secondary away from it (another hand, no larger) takes its
+    # place once it has been looked for 0.5 s, as the interaction waits for a sweeping hand
+    out, _ = run(lambda i: [(200 + 6 * i, 240, 80)] * (i < 40) + [(120, 240, 50)], 70)
+    assert all(hs == [] for hs in out[40:55])
+    assert all(len(hs) == 1 and abs(hs[0].palm_width - 50) < 3 for hs in out[57:])
+    # a still one is waited for 0.1 s only (it may be reported once more as last seen: a still
+    # hand is measured on alternate frames)
     out, _ = run(lambda i: [(320, 240, 80)] * (i < 40) + [(120, 240, 50)], 60)
-    assert all(len(hs) == 1 and abs(hs[0].palm_width - 50) < 3 for hs in out[41:])
+    assert all(len(hs) == 1 and abs(hs[0].palm_width - 50) < 3 for hs in out[45:])
 
 
 def test_a_wide_picture_is_searched_tile_by_tile_as_well():
@@ -168,12 +171,13 @@ def test_a_fist_never_takes_over_from_an_open_hand():
 
 def test_no_fist_takes_a_lost_open_hands_place_for_half_a_second():
     # dim light: a waving hand drops out for 6 frames in a fast swing while a signer's fist is
-    # tracked as a secondary; the fist is not promoted (the detector looks on every frame
-    # instead), and the open hand, back, is the primary again
+    # tracked as a secondary; the fist is not promoted (the detector and the landmark model on
+    # the lost hand's square take turns instead), and the open hand, back, is the primary again
     fist = (150, 420, 45, False)
     out, calls = run(lambda i: [fist] + ([] if 30 <= i < 36 else [(wave_x(i), 240, 50)]), 60)
     assert all(hs == [] for hs in out[31:36])
-    assert per_frame(calls, 60, "detect")[31:36].tolist() == [1] * 5
+    det, lm = per_frame(calls, 60, "detect")[31:36], per_frame(calls, 60, "landmarks")[31:36]
+    assert det.tolist() == [0, 1, 0, 1, 0] and (det + lm).tolist() == [1] * 5
     assert all(hs[0].is_open and abs(hs[0].palm_width - 50) < 3 for hs in out[36:])
     # gone for good: after 0.5 s the fist is followed
     out, _ = run(lambda i: [fist] + ([] if i >= 30 else [(330, 240, 50)]), 60)
@@ -246,3 +250,70 @@ def test_a_detection_measured_until_its_size_holds_is_flagged_settled():
     models = Growing(lambda i: [(320, 240, 60)])
     tr = ScheduledTracker(models=models)
     assert not tr.observe_image(np.zeros((480, 640, 3), np.uint8), 0.0)[0].settled
+
+
+class Hidden(FakeModels):
+    """The detector misses hands flagged hidden (a blurred dim hand over a busy background);
+    the landmark model finds every hand that is not lost (None: blurred out of both)."""
+
+    def __init__(self, scene, hidden, lost):
+        super().__init__(scene)
+        self.hidden, self.lost = hidden, lost
+
+    def _hands(self, size):
+        return [] if self.lost(self.frame) else super()._hands(size)
+
+    def detect(self, rgb):
+        found = super().detect(rgb)
+        return [] if self.hidden(self.frame) else found
+
+
+def test_a_lost_waving_hand_is_found_again_where_its_motion_leads():
+    # a fast dim wave: the detector finds the hand only at one turn (x > 350), the landmark
+    # model loses it in every fast swing (|dx| > 10 px a frame) and finds it again anywhere it
+    # is given a square on it: it is looked for along its motion and found at the other turn
+    x = lambda i: wave_x(i, 330.0, 60.0, 1.5)  # noqa: E731
+    fast = lambda i: abs(x(i + 1) - x(i)) > 10.0  # noqa: E731
+    models = Hidden(lambda i: [(x(i), 240, 40)], hidden=lambda i: x(i) < 350, lost=fast)
+    tr = ScheduledTracker(models=models)
+    seen = []
+    for i in range(90):
+        models.frame = i
+        if tr.observe_image(np.zeros((480, 640, 3), np.uint8), i / 30.0):
+            seen.append(x(i))
+    assert min(seen) < 300 and max(seen) > 360
+
+
+def test_an_open_hand_away_from_a_lost_waving_hand_does_not_take_its_place():
+    # a signer's open hand a little smaller than the visitor's, tracked as a secondary: while the
+    # waving hand is lost in a fast swing it is not promoted (it would hold the primary place,
+    # the detector looking every third frame only), and the waving hand is the primary again
+    signer = (120, 400, 45)
+    lost = lambda i: 30 <= i < 36 or 60 <= i < 66  # noqa: E731
+    out, _ = run(lambda i: [signer] + ([] if lost(i) else [(wave_x(i), 240, 50)]), 90)
+    assert not any(hs and abs(hs[0].palm_width - 45) < 3 for i, hs in enumerate(out) if i >= 10)
+    assert all(hs[0].is_open and abs(hs[0].palm_width - 50) < 3 for i, hs in enumerate(out[10:], 10)
+               if not lost(i) and hs)
+
+
+def test_a_lost_hand_that_read_small_just_before_keeps_its_size_against_others():
+    # a blurred dim hand reads 20 % small in its last run before it is lost: a signer's open hand
+    # (coming in later, a secondary) 1.28x that reading but no larger than the hand was is not
+    # promoted in its place
+    signer = [(120, 400, 51)]
+    lost = lambda i: 30 <= i < 36  # noqa: E731
+    visitor = lambda i: [] if lost(i) else [(wave_x(i), 240, 40 if i == 29 else 50)]  # noqa: E731
+    out, _ = run(lambda i: signer * (i >= 10) + visitor(i), 60)
+    assert any(len(hs) == 2 for hs in out[10:30])  # the signer is tracked, as a secondary
+    assert not any(hs and abs(hs[0].palm_width - 51) < 1 for hs in out)
+
+
+def test_a_hand_found_behind_a_lost_sweeping_hand_does_not_continue_it():
+    # the waving hand, lost as it swings right, and a new open hand of its size found behind it
+    # (1.25 palm widths back, 0.75 down): that is another hand, not promoted while it is looked for
+    def scene(i):
+        other = [(454, 270, 38)] if i >= 31 else []
+        return other + ([] if 30 <= i < 38 else [(330 + 6 * i if i < 30 else 510 + 6 * (i - 30), 240, 40)])
+    out, _ = run(scene, 50)
+    assert any(len(hs) and abs(hs[-1].palm_center_px[1] - 270) < 3 for hs in out[31:])  # it is found
+    assert all(not hs or abs(hs[0].palm_center_px[1] - 240) < 3 for hs in out[30:38])
