@@ -229,12 +229,21 @@ class Walls:
         """-sum_b m_b (p_i / rho_i^2 + p_b / rho_b^2) grad W_ib over the mirror particles, with
         p_b extrapolated from pw, the fluid's pressure at the particle (StatePressure.wall_pressure),
         and rho_b = rho_i:
-            a = -(rho0 / rho_i^2) ((p_i + pw) G + rho_i M^T (g - a_wall))."""
+            a = -(rho0 / rho_i^2) ((p_i + pw) G + rho_i M^T q),
+        q = g - a_wall across the walls in reach, g along them."""
         a = vec3(0.0)
         uvw, ax = self._frame(xw)
         if self._in_reach(uvw):
             g = vec3(self._lookup(uvw, 1), self._lookup(uvw, 2), self._lookup(uvw, 3))
+            # the wall's acceleration sets the pressure gradient across it (the fluid must follow
+            # the wall's normal motion); along a free-slip wall the fluid need not follow it, so
+            # there the gradient is gravity's alone (with the wall's, a glass teleported sideways
+            # dragged its water along the side walls, to 2.07 rho0 against the ceiling)
             q = ax.transpose() @ (gravity - self.c_acc[None])  # in the table's axes
+            q_still = ax.transpose() @ gravity
+            for k in ti.static(range(3)):
+                if uvw[k] >= 1.0 or (ti.static(self.kind == "glass" and k == 2)):
+                    q[k] = q_still[k]
             mq = vec3(0.0)
             for k, l in ti.static(ti.ndrange(3, 3)):
                 mq[l] += self._lookup(uvw, 4 + 3 * k + l) * q[k]

@@ -85,11 +85,15 @@ def test_a_drops_laplace_pressure_is_2_sigma_over_r():
 
 
 def test_a_settled_column_is_hydrostatic_particle_by_particle():
-    # H = 15 spacings at c = 10 sqrt(g H); measured 0.032 on the continuity density. Summed, the
-    # settled packing's density noise scatters each particle's pressure by 0.13 rho g H.
+    # H = 15 spacings at c = 10 sqrt(g H); measured 0.0064 (profile 0.0061, floor layer 0.998,
+    # surface +0.03 spacings). With the wall particles at the cells' centres, the side walls'
+    # moment dropped and the column started at rest density it sank 0.36 spacings and read
+    # 0.032; summed, the settled packing's density noise scatters each particle's pressure by
+    # 0.13 rho g H.
     from app.validation import hydrostatic
 
     r = hydrostatic.run(15, "accurate")
     assert r["status"] == "ok", r.get("reason")
-    assert r["error"] < 0.06 and r["profile_rel_l2"] < 0.05
-    assert 0.9 < r["bottom_ratio"] < 1.1
+    assert r["error"] < 0.015 and r["profile_rel_l2"] < 0.015
+    assert 0.95 < r["bottom_ratio"] < 1.05
+    assert abs(r["surface_drift_spacings"]) < 0.15
