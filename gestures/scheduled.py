@@ -70,6 +70,11 @@ HOLD_STILL_FRAMES = round(DEFAULT.hold_lost_s * 30)  # the wait after a still op
 # reads up to 20 % small as it speeds up, just before it is lost: 31 -> 27 px, and a signer's
 # 35 px hand then outscored it)
 RECENT = 5
+# a lost hand is waited for HOLD_FRAMES if it was sweeping as the interaction means it: sideways at
+# hold_sweep_speed palm widths per second, or over wave_min_swing in the last hold_swing_s
+# (SWING_FRAMES), or growing at hold_grow_rate; else HOLD_STILL_FRAMES (a signer's hand moving
+# down, lost, had held a visitor's waving hand out of the primary place for 16 frames)
+SWING_FRAMES = round(DEFAULT.hold_swing_s * 30)
 
 _DETECT = """
 input_stream: "image"
@@ -132,6 +137,7 @@ class _Track:
     still: bool = False  # it barely moved or changed size between its last two landmark runs
     step: tuple[float, float] = (0.0, 0.0)  # its palm centre's motion per frame (pixels), last two runs
     sizes: tuple[float, ...] = ()  # its palm widths of the last RECENT landmark runs
+    xs: tuple[tuple[int, float], ...] = ()  # (frame, palm centre x) of its runs in the last SWING_FRAMES
 
 
 def score(h: HandObservation) -> float:
@@ -148,6 +154,19 @@ def _still(old: HandObservation, new: HandObservation, frames: int, fps: float =
     speed = float(np.linalg.norm(new.palm_center_px - old.palm_center_px)) / (pw * dt)
     rate = abs(math.log(pw / max(old.palm_width, 1e-6))) / dt
     return speed <= STILL_SPEED and rate <= STILL_RATE
+
+
+def _sweeping(tr: _Track, fps: float = 30.0) -> bool:
+    """Whether a track moved as the interaction waits for when it is lost: sideways fast, or
+    over wave_min_swing palm widths in its last SWING_FRAMES, or growing (see SWING_FRAMES)."""
+    pw = max(tr.hand.palm_width, 1e-6)
+    if abs(tr.step[0]) * fps >= DEFAULT.hold_sweep_speed * pw:
+        return True
+    xs = [x for _, x in tr.xs]
+    if xs and max(xs) - min(xs) >= DEFAULT.wave_min_swing * pw:
+        return True
+    grow = math.log(tr.sizes[-1] / max(tr.sizes[-2], 1e-6)) * fps if len(tr.sizes) >= 2 else 0.0
+    return grow >= DEFAULT.hold_grow_rate
 
 
 def _inside(roi, hand: HandObservation) -> bool:
@@ -297,7 +316,9 @@ class ScheduledTracker:
                 # a bare detection promoted while waiting for a lost open hand turned out a fist,
                 # or another open hand that neither continues it nor outscores it by TAKEOVER
                 self._secondary.append(self._primary)
-            elif self._primary.hand is not None and self._primary.hand.is_open:
+            elif self._primary.hand is not None and self._primary.hand.is_open and not promoted:
+                # (a secondary promoted just now, lost, is no followed hand lost: its square had
+                # waited for its turn, and a new wait for it had held off the hands in view)
                 self._open_lost, self._ghost = self._n, self._primary
             self._primary = None
         return False
@@ -315,7 +336,7 @@ class ScheduledTracker:
             return False
         g = self._ghost
         if g is None or g.hand is None or self._n - self._open_lost > (
-                HOLD_STILL_FRAMES if g.still else HOLD_FRAMES):
+                HOLD_FRAMES if _sweeping(g) else HOLD_STILL_FRAMES):
             return True
         size = max(g.sizes or (g.hand.palm_width,))
         if score(h) >= TAKEOVER * size:
@@ -397,6 +418,8 @@ class ScheduledTracker:
             d = (hand.palm_center_px - tr.hand.palm_center_px) / max(self._n - tr.at, 1)
             tr.step = (float(d[0]), float(d[1]))
         tr.sizes = (*tr.sizes, hand.palm_width)[-RECENT:] if not fresh else (hand.palm_width,)
+        x = (self._n, float(hand.palm_center_px[0]))
+        tr.xs = tuple(p for p in (*tr.xs, x) if p[0] > self._n - SWING_FRAMES) if not fresh else (x,)
         tr.hand, tr.roi, tr.at = hand, roi, self._n
         return True
 

@@ -33,7 +33,7 @@ FPS = 30.0
 # scheduled-lite: the same schedule with the lite landmark model
 TRACKERS = ("plain", "scheduled", "scheduled-lite", "zoom")
 # part of the cache key: a changed tracker tracks again
-VERSIONS = {"zoom": "4", "scheduled": "11", "scheduled-lite": "11"}
+VERSIONS = {"zoom": "4", "scheduled": "12", "scheduled-lite": "12"}
 
 
 def _tag(tracker_kind: str) -> str:

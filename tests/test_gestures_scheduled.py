@@ -317,3 +317,14 @@ def test_a_hand_found_behind_a_lost_sweeping_hand_does_not_continue_it():
     out, _ = run(scene, 50)
     assert any(len(hs) and abs(hs[-1].palm_center_px[1] - 270) < 3 for hs in out[31:])  # it is found
     assert all(not hs or abs(hs[0].palm_center_px[1] - 240) < 3 for hs in out[30:38])
+
+
+def test_a_lost_hand_moving_up_or_down_is_waited_for_a_tenth_of_a_second_only():
+    # a signer's larger hand, the primary, moves down fast and is lost: it was not sweeping
+    # sideways nor growing (what the interaction waits half a second for), so the visitor's
+    # smaller open hand, tracked as a secondary, takes its place after 0.1 s
+    def scene(i):
+        signer = [(560, 200 + 12 * i, 45)] if i < 30 else []
+        return signer + [(400, 240, 32)]
+    out, _ = run(scene, 45)
+    assert all(hs and abs(hs[0].palm_width - 32) < 2 for hs in out[35:])
