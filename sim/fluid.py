@@ -29,7 +29,7 @@ class Fluid:
         self.cfg = cfg
         # True: one kernel per pass with a timer each (see `timers`); False: one launch a substep
         self.profile = False
-        self._x0, self._v0 = seed(cfg)
+        self._x0, self._v0, self._excess0 = seed(cfg)
         self.capacity = len(self._x0)
         self.solver = Solver(cfg, self.capacity)
         self.h = cfg.h
@@ -49,17 +49,18 @@ class Fluid:
         self._pos = tuple(self.cfg.container.position)
         self._yaw = 0.0
         self._wall_v = (0.0, 0.0, 0.0)
-        self.set_particles(self._x0, self._v0)
+        self.set_particles(self._x0, self._v0, excess=self._excess0)
         self.time = 0.0
         self.steps = 0
         self._last = {"substeps": 0, "dt": 0.0, "dt_limit": "none"}
 
     def set_particles(self, positions: np.ndarray, velocities: np.ndarray | None = None,
-                      densities: np.ndarray | None = None) -> None:
+                      densities: np.ndarray | None = None, *, excess: np.ndarray | None = None) -> None:
         """Replace the particles (at most the scene's count), e.g. for tests and validation.
 
         densities (a state's own) carry on a continuity density (physics.density); without them
-        it starts from the summed density, at least the rest density."""
+        it starts from the summed density, at least the rest density, or rho0 + excess where
+        excess > 0 (water at rest on the floor: the scene's own, sim/seeding.py)."""
         x = np.asarray(positions, np.float32).reshape(-1, 3)
         v = np.zeros_like(x) if velocities is None else np.asarray(velocities, np.float32).reshape(-1, 3)
         rho = None if densities is None else np.asarray(densities, np.float32).reshape(-1)
@@ -74,7 +75,7 @@ class Fluid:
         if len(x) > 1 and len(np.unique(x, axis=0)) < len(x):
             raise ValueError("set_particles: two or more particles share one position; SPH needs them apart")
         self.n = len(x)
-        self.solver.load(x, v, rho)
+        self.solver.load(x, v, rho, excess)
         self.solver.set_container(self._pos, self._yaw, self._pos, self._yaw, 0.0)
         self._vmax = float(np.sqrt((v.astype(np.float64) ** 2).sum(1).max())) if len(v) else 0.0
         self._amax = float(np.linalg.norm(self.cfg.gravity))

@@ -105,7 +105,7 @@ class Solver:
                 u.control(c)
 
     def load(self, positions: np.ndarray, velocities: np.ndarray,
-             densities: np.ndarray | None = None) -> None:
+             densities: np.ndarray | None = None, excess: np.ndarray | None = None) -> None:
         P, cap, n = self.P, self.P.capacity, len(positions)
         x = np.zeros((cap, 3), np.float32)
         v = np.zeros((cap, 3), np.float32)
@@ -115,4 +115,4 @@ class Solver:
         P.v.from_numpy(v)
         P.ids.from_numpy(np.arange(cap, dtype=np.int32))
         P.acc.from_numpy(np.zeros((cap, 3), np.float32))
-        self.scheme.load_densities(densities, positions)
+        self.scheme.load_densities(densities, excess)

@@ -17,9 +17,10 @@ with the same lattice-corrected spiky gradient as the fluid (sim/kernels.py). A 
 then has exactly the rest density and carries a linear pressure exactly in every layer, edge
 and corner (a continuum integral, even scaled to the first layer, is 0.3-1.7 % off in the second
 layer, at edges and in corners: at a hydrostatic column's stiffness, 1 % compression, that set
-the column boiling); no lattice cell straddles a wall there, so the centroids change nothing at
-rest. Cell fractions and centroids are exact for planes, to first order for the glass's curved
-side.
+the column boiling); no lattice cell straddles a plane wall there, so the centroids change
+nothing at rest (at the glass's curved side resting cells do straddle it: its first layer's share
+moves by 0.4 % of the density in the glass scene). Cell fractions and centroids are exact for
+planes, to first order for the glass's curved side.
 
 Tables, in the container's frame (u, v, w in units of h, clamped to [0, 1]):
     box:   particle at (u, v, w) h from the corner of three walls (the inside is x, y, z > 0); a

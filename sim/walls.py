@@ -5,8 +5,9 @@ The walls act on the fluid three ways:
   sim/wall_tables.py: wall particles continuing the resting lattice, so that a lattice at rest is
   at the rest density in every layer, edge and corner; the glass's curvature to first order);
 - pressure: mirror wall particles carry the pressure extrapolated from the particle,
-  p_b = p_i + rho_i (g - a_wall) . (x_b - x_i) (Adami, Hu & Adams 2012), so a column at rest
-  carries its weight at rho0 g H down to the floor; `pressure_accel` gives that force;
+  p_b = p_i + rho_i (g - a) . (x_b - x_i) (Adami, Hu & Adams 2012; a: the wall's acceleration
+  across it, the particle's own along it), so a column at rest carries its weight at rho0 g H
+  down to the floor; `pressure_accel` gives that force;
 - collision: no particle crosses a wall at its end-of-substep pose, whatever the hand does.
 The glass's side wall reaches up to the world's ceiling (it is drawn at its own height); the
 world box is a last, hard clamp.
@@ -225,25 +226,26 @@ class Walls:
         return g
 
     @ti.func
-    def pressure_accel(self, xw, pi: ti.f32, pw: ti.f32, rhoi: ti.f32, gravity):
+    def pressure_accel(self, xw, pi: ti.f32, pw: ti.f32, rhoi: ti.f32, gravity, acc):
         """-sum_b m_b (p_i / rho_i^2 + p_b / rho_b^2) grad W_ib over the mirror particles, with
         p_b extrapolated from pw, the fluid's pressure at the particle (StatePressure.wall_pressure),
         and rho_b = rho_i:
             a = -(rho0 / rho_i^2) ((p_i + pw) G + rho_i M^T q),
-        q = g - a_wall across the walls in reach, g along them."""
+        q = g - a_wall across the walls in reach, g - acc along them (acc: the particle's own
+        acceleration, from the last substep)."""
         a = vec3(0.0)
         uvw, ax = self._frame(xw)
         if self._in_reach(uvw):
             g = vec3(self._lookup(uvw, 1), self._lookup(uvw, 2), self._lookup(uvw, 3))
-            # the wall's acceleration sets the pressure gradient across it (the fluid must follow
-            # the wall's normal motion); along a free-slip wall the fluid need not follow it, so
-            # there the gradient is gravity's alone (with the wall's, a glass teleported sideways
-            # dragged its water along the side walls, to 2.07 rho0 against the ceiling)
+            # the pressure gradient is rho (g - Dv/Dt): across a wall the fluid follows the wall,
+            # along a free-slip wall it need not, so there it is the particle's own acceleration
+            # (with the wall's, a glass teleported sideways dragged its water along the side
+            # walls, to 2.07 rho0 against the ceiling; in a steadily accelerated glass the two agree)
             q = ax.transpose() @ (gravity - self.c_acc[None])  # in the table's axes
-            q_still = ax.transpose() @ gravity
+            q_own = ax.transpose() @ (gravity - acc)
             for k in ti.static(range(3)):
                 if uvw[k] >= 1.0 or (ti.static(self.kind == "glass" and k == 2)):
-                    q[k] = q_still[k]
+                    q[k] = q_own[k]
             mq = vec3(0.0)
             for k, l in ti.static(ti.ndrange(3, 3)):
                 mq[l] += self._lookup(uvw, 4 + 3 * k + l) * q[k]

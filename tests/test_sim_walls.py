@@ -78,7 +78,7 @@ def test_the_floor_pushes_harder_the_nearer_a_particle_comes():
     far = n - 1
     gy = [-wt.box_table(H, S)[far, k, far, 2] for k in range(n)]
     flat = [-wt.box_table(H, S, centroids=False)[far, k, far, 2] for k in range(n)]
-    half = (n - 1) // (2 * int(np.ceil(H / S)))  # the sample at half a spacing
+    half = round(0.5 * S / H * (n - 1))  # the sample at half a spacing
     assert all(a > b for a, b in zip(gy[:half], gy[1:half + 1], strict=True))
     assert np.ptp(flat[:half + 1]) < 1e-6
     assert gy[half] == pytest.approx(flat[half], rel=1e-6)

@@ -22,6 +22,8 @@ from __future__ import annotations
 import logging
 import math
 
+import numpy as np
+
 from sim.config import PhysicsConfig
 from sim.dfsph_kernels import Projection
 from sim.errors import SimError
@@ -90,7 +92,7 @@ class DFSPH:
         self.step_scale = 1.0  # the density-peak guard's share of the velocity CFL's step
         self.begin_frame()
 
-    def load_densities(self, densities, positions) -> None:
+    def load_densities(self, densities: np.ndarray | None, excess: np.ndarray | None) -> None:
         """Nothing to carry: DFSPH sums the density every step. Fresh particles: the step's
         density-peak guard starts afresh (a reset scene runs as it did the first time)."""
         self.step_scale = 1.0

@@ -6,12 +6,13 @@ each substep, or carried by the continuity equation (physics.density, sim/contin
 
 from __future__ import annotations
 
+import numpy as np
+
 from sim.config import PhysicsConfig
 from sim.continuity import ContinuityDensity
 from sim.forces import ForcePass
 from sim.pressure import StatePressure
 from sim.schemes import Passes
-from sim.seeding import hydrostatic_excess
 
 
 class WCSPH:
@@ -37,11 +38,10 @@ class WCSPH:
                                ("integrate", motion.kick), *correct, ("integrate", motion.drift),
                                ("integrate", motion.reduce)], sort=True)]
 
-    def load_densities(self, densities, positions) -> None:
-        """Densities of the particles being loaded (None: start from the summed density, with
-        the hydrostatic density of fluid resting on the floor)."""
+    def load_densities(self, densities: np.ndarray | None, excess: np.ndarray | None) -> None:
+        """Densities of the particles being loaded, or None: start from the summed density, or
+        from rho0 + excess where excess > 0 (water resting on the floor, sim/seeding.py)."""
         if self.continuity is not None:
-            excess = None if densities is not None else hydrostatic_excess(self.cfg, positions)
             self.continuity.give(densities, excess)
 
     def dt_limit(self, v_max: float, wall_speed: float) -> tuple[float, str]:
