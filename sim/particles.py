@@ -95,7 +95,6 @@ class Particles:
             self.x[i] = self.tmp3[i]
             self.ids[i] = self.tmpi[i]
         self._permute_vec(self.v, n)
-        self._permute_vec(self.acc, n)  # the walls read each particle's last acceleration
         for f in ti.static(self.persistent):
             self._permute(f, n)
 

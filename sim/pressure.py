@@ -91,7 +91,7 @@ class StatePressure:
         a = ti.math.vec3(0.0)
         if ti.static(self.W.active):
             P = self.P
-            a = self.W.pressure_accel(P.x[i], P.p[i], self.p_wall[i], P.rho[i], P.gravity, P.acc[i])
+            a = self.W.pressure_accel(P.x[i], P.p[i], self.p_wall[i], P.rho[i], P.gravity)
             a += self.W.viscous_accel(P.x[i], P.v[i], P.rho[i], self.wall_alpha_c_hs, self.hs2)
             if ti.static(not self.accurate):
                 a *= 0.5

@@ -6,8 +6,8 @@ The walls act on the fluid three ways:
   at the rest density in every layer, edge and corner; the glass's curvature to first order);
 - pressure: mirror wall particles carry the pressure extrapolated from the particle,
   p_b = p_i + rho_i (g - a) . (x_b - x_i) (Adami, Hu & Adams 2012; a: the wall's acceleration
-  across it, the particle's own along it), so a column at rest carries its weight at rho0 g H
-  down to the floor; `pressure_accel` gives that force;
+  across it, none along it), so a column at rest carries its weight at rho0 g H down to the
+  floor; `pressure_accel` gives that force;
 - collision: no particle crosses a wall at its end-of-substep pose, whatever the hand does.
 The glass's side wall reaches up to the world's ceiling (it is drawn at its own height); the
 world box is a last, hard clamp.
@@ -226,26 +226,28 @@ class Walls:
         return g
 
     @ti.func
-    def pressure_accel(self, xw, pi: ti.f32, pw: ti.f32, rhoi: ti.f32, gravity, acc):
+    def pressure_accel(self, xw, pi: ti.f32, pw: ti.f32, rhoi: ti.f32, gravity):
         """-sum_b m_b (p_i / rho_i^2 + p_b / rho_b^2) grad W_ib over the mirror particles, with
         p_b extrapolated from pw, the fluid's pressure at the particle (StatePressure.wall_pressure),
         and rho_b = rho_i:
             a = -(rho0 / rho_i^2) ((p_i + pw) G + rho_i M^T q),
-        q = g - a_wall across the walls in reach, g - acc along them (acc: the particle's own
-        acceleration, from the last substep)."""
+        q = g - a_wall across the walls in reach, g along them."""
         a = vec3(0.0)
         uvw, ax = self._frame(xw)
         if self._in_reach(uvw):
             g = vec3(self._lookup(uvw, 1), self._lookup(uvw, 2), self._lookup(uvw, 3))
-            # the pressure gradient is rho (g - Dv/Dt): across a wall the fluid follows the wall,
-            # along a free-slip wall it need not, so there it is the particle's own acceleration
-            # (with the wall's, a glass teleported sideways dragged its water along the side
-            # walls, to 2.07 rho0 against the ceiling; in a steadily accelerated glass the two agree)
+            # the pressure gradient is rho (g - Dv/Dt): across a wall the fluid follows the
+            # wall's acceleration; along a free-slip wall it need not, and there gravity's alone
+            # is used. With the wall's, a glass teleported sideways dragged its water along the
+            # side walls, to 2.07 rho0 against the ceiling; with the particle's own (last
+            # substep's), the floor fed each particle's acceleration back into its push, and the
+            # dam break's front ran 0.23 a ahead at 20 particles a column. In a steadily
+            # accelerated glass the mirror thus misses the along-wall part of rho a.
             q = ax.transpose() @ (gravity - self.c_acc[None])  # in the table's axes
-            q_own = ax.transpose() @ (gravity - acc)
+            q_still = ax.transpose() @ gravity
             for k in ti.static(range(3)):
                 if uvw[k] >= 1.0 or (ti.static(self.kind == "glass" and k == 2)):
-                    q[k] = q_own[k]
+                    q[k] = q_still[k]
             mq = vec3(0.0)
             for k, l in ti.static(ti.ndrange(3, 3)):
                 mq[l] += self._lookup(uvw, 4 + 3 * k + l) * q[k]
