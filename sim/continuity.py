@@ -41,37 +41,30 @@ class ContinuityDensity:
         self.delta_hc = cfg.density_diffusion * cfg.h * cfg.sound_speed
         self.hydro = cfg.rest_density / cfg.stiffness  # rho0 / c^2
         self.eps = 0.01 * cfg.h * cfg.h
-        self.given = ti.field(ti.i32, shape=())  # 1: start from densities loaded with the particles
-        self.excess = ti.field(ti.f32, shape=particles.capacity)  # hydrostatic, on a fresh start
-        particles.keep(self.excess)
 
     def give(self, densities: np.ndarray | None, excess: np.ndarray | None = None) -> None:
         """Densities of the particles being loaded (in their order), or None to start afresh:
-        from the summed density, or rho0 + `excess` where that is > 0 (fluid resting on the floor)."""
-        self.given[None] = int(densities is not None)
+        from the summed density, or rho0 + `excess` where that is > 0 (fluid resting on the floor).
+        The start values wait in `rho` for `start`; 0 there means the summed density."""
         r = np.zeros(self.P.capacity, np.float32)
-        e = np.zeros(self.P.capacity, np.float32)
         if densities is not None:
             r[: len(densities)] = densities
         elif excess is not None:
-            e[: len(excess)] = excess
+            r[: len(excess)] = np.where(excess > 0.0, self.P.rho0 + excess, 0.0)
         self.rho.from_numpy(r)
-        self.excess.from_numpy(e)
 
     @ti.func
     def start(self, n, dt):
         """After a summation pass (Particles.density): the carried density of loaded particles,
-        given, or the summed one (at least the rest density: where the kernel is cut off), or in
-        a column resting on the floor its hydrostatic density (as the summed one, but exact at
-        the walls and the surface too)."""
+        given, or in a column resting on the floor its hydrostatic density (as the summed one,
+        but exact at the walls and the surface too), else the summed one (at least the rest
+        density: where the kernel is cut off)."""
         P = self.P
         ti.loop_config(serialize=P.serial_light)
         for i in range(n):
             r = self.rho[i]
-            if self.given[None] == 0:
+            if r <= 0.0:
                 r = ti.max(P.rho[i], P.rho0)
-                if self.excess[i] > 0.0:  # a resting column: its hydrostatic density
-                    r = P.rho0 + self.excess[i]
             self.rho[i] = r
             P.rho[i] = r
 

@@ -202,9 +202,16 @@ class Walls:
     def _in_reach(self, uvw) -> ti.i32:
         hit = 0
         for a in ti.static(range(3)):
-            if ti.static(self.kind == "box" or a < 2):
-                if uvw[a] < 1.0:
-                    hit = 1
+            if self._across(uvw, a):
+                hit = 1
+        return hit
+
+    @ti.func
+    def _across(self, uvw, a: ti.template()) -> ti.i32:
+        """Whether table axis a crosses a wall in reach (the glass's third axis, tangential, never)."""
+        hit = 0
+        if ti.static(self.kind == "box" or a < 2):
+            hit = uvw[a] < 1.0
         return hit
 
     @ti.func
@@ -237,16 +244,14 @@ class Walls:
         if self._in_reach(uvw):
             g = vec3(self._lookup(uvw, 1), self._lookup(uvw, 2), self._lookup(uvw, 3))
             # the pressure gradient is rho (g - Dv/Dt): across a wall the fluid follows the
-            # wall's acceleration; along a free-slip wall it need not, and there gravity's alone
-            # is used. With the wall's, a glass teleported sideways dragged its water along the
-            # side walls, to 2.07 rho0 against the ceiling; with the particle's own (last
-            # substep's), the floor fed each particle's acceleration back into its push, and the
-            # dam break's front ran 0.23 a ahead at 20 particles a column. In a steadily
-            # accelerated glass the mirror thus misses the along-wall part of rho a.
+            # wall's acceleration; along a free-slip wall it need not, so there gravity's alone
+            # (the wall's dragged a teleported glass's water along its side walls, to 2.07 rho0;
+            # the particle's own fed its acceleration back into its push along the floor). In a
+            # steadily accelerated glass the mirror thus misses the along-wall part of rho a.
             q = ax.transpose() @ (gravity - self.c_acc[None])  # in the table's axes
             q_still = ax.transpose() @ gravity
             for k in ti.static(range(3)):
-                if uvw[k] >= 1.0 or (ti.static(self.kind == "glass" and k == 2)):
+                if not self._across(uvw, k):
                     q[k] = q_still[k]
             mq = vec3(0.0)
             for k, l in ti.static(ti.ndrange(3, 3)):
