@@ -16,7 +16,7 @@ HandLandmarkCpu subgraphs, full models) and the schedule is ours:
   becomes the primary (an open hand over a fist as soon as it scores more; a fist never over
   an open hand);
 - while no hand is tracked the detector runs on every frame (a hand that comes in is found at
-  once, the same cost as MediaPipe's loop then); for `HOLD_FRAMES` after an open primary was
+  once, the same cost as MediaPipe's loop then); for `HOLD_S` after an open primary was
   lost (a blurred wave drops out for a few frames) no fist is promoted, nor an open hand that
   neither continues it nor outscores it, and the landmark model looks for it along its last
   motion on alternate frames, the detector on the others;
@@ -26,7 +26,9 @@ HandLandmarkCpu subgraphs, full models) and the schedule is ours:
 
 So a frame costs one landmark model, plus one more model run every `extra_every` frames; and a
 hand coming in while others are tracked is found within `2 * extra_every` frames. A secondary
-is reported only in the frames where its landmarks were refreshed.
+is reported only in the frames where its landmarks were refreshed. The schedule counts frames;
+every wait and speed is in seconds, from the frames' time stamps (a camera at 15 or 60 fps, or a
+replay with dropped frames, waits as long as one at 30).
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gestures.classifiers import FramePeriod, longer
 from gestures.config import DEFAULT
 from gestures.tracker import TrackerError, model_files, observe_frame
 from gestures.types import Frame, HandObservation
@@ -54,7 +57,7 @@ STILL_RATE = DEFAULT.push_rearm_rate
 # hand whose square says it is under REFINE_MARGIN of the primary's score waits for its turn
 SQUARE_PER_PALM = 3.5
 REFINE_MARGIN = 0.8
-HOLD_FRAMES = 15  # after an open primary is lost, no fist is promoted for this long (0.5 s at 30 fps)
+HOLD_S = DEFAULT.max_gap_s  # after an open primary is lost, no fist is promoted for this long
 # ... and its square, moved on in the direction of its last motion by GHOST_STEPS palm widths in
 # turn (a wave's swing is 1.2-2.6 palm widths), gets the landmark model on alternate frames (the detector on
 # the others): a fast dim wave is found by the detector at one of its turns only, where the
@@ -65,16 +68,16 @@ GHOST_REACH = 2.5  # a hand within a palm width of the way it went, so far on, c
 # primary place only if it continues the lost one (within reach, about its size) or scores this
 # much more (a signer's open hand promoted in a waving hand's blur held the place for 30 frames)
 SAME_HAND_SIZE = DEFAULT.same_hand_size_ratio
-HOLD_STILL_FRAMES = round(DEFAULT.hold_lost_s * 30)  # the wait after a still open primary was lost
+HOLD_STILL_S = DEFAULT.hold_lost_s  # the wait after a still open primary was lost
 # the lost hand's size for that: the largest of its last RECENT landmark runs (a blurred dim hand
 # reads up to 20 % small as it speeds up, just before it is lost: 31 -> 27 px, and a signer's
 # 35 px hand then outscored it)
 RECENT = 5
-# a lost hand is waited for HOLD_FRAMES if it was sweeping as the interaction means it: sideways at
-# hold_sweep_speed palm widths per second, or over wave_min_swing in the last hold_swing_s
-# (SWING_FRAMES), or growing at hold_grow_rate; else HOLD_STILL_FRAMES (a signer's hand moving
-# down, lost, had held a visitor's waving hand out of the primary place for 16 frames)
-SWING_FRAMES = round(DEFAULT.hold_swing_s * 30)
+# a lost hand is waited for HOLD_S if it was sweeping as the interaction means it: sideways at
+# hold_sweep_speed palm widths per second, or over wave_min_swing in the last SWING_S, or growing
+# at hold_grow_rate; else HOLD_STILL_S (a signer's hand moving down, lost, had held a visitor's
+# waving hand out of the primary place for 16 frames)
+SWING_S = DEFAULT.hold_swing_s
 
 _DETECT = """
 input_stream: "image"
@@ -134,10 +137,12 @@ class _Track:
     roi: object  # mediapipe NormalizedRect: where to run the landmark model next
     hand: HandObservation | None = None  # its last landmarks (None: a detection not yet refined)
     at: int = 0  # the frame of those landmarks
+    t: float = 0.0  # ... and its time stamp (s)
     still: bool = False  # it barely moved or changed size between its last two landmark runs
-    step: tuple[float, float] = (0.0, 0.0)  # its palm centre's motion per frame (pixels), last two runs
+    step: tuple[float, float] = (0.0, 0.0)  # its palm centre's velocity (pixels / s), last two runs
+    grow: float = 0.0  # its palm width's growth rate (d log(width) / dt, 1/s), last two runs
     sizes: tuple[float, ...] = ()  # its palm widths of the last RECENT landmark runs
-    xs: tuple[tuple[int, float], ...] = ()  # (frame, palm centre x) of its runs in the last SWING_FRAMES
+    xs: tuple[tuple[float, float], ...] = ()  # (t, palm centre x) of its runs in the last SWING_S
 
 
 def score(h: HandObservation) -> float:
@@ -145,28 +150,23 @@ def score(h: HandObservation) -> float:
     return h.palm_width * (1.0 if h.is_open else FIST_WEIGHT)
 
 
-def _still(old: HandObservation, new: HandObservation, frames: int, fps: float = 30.0) -> bool:
+def _still(step: tuple[float, float], grow: float, pw: float) -> bool:
     """Whether a hand moved and changed size no faster than the push detector's idea of slow
-    (centre under STILL_SPEED palm widths per second, size under STILL_RATE per second) over
-    the `frames` between two landmark runs."""
-    dt = max(frames, 1) / fps
-    pw = max(new.palm_width, 1e-6)
-    speed = float(np.linalg.norm(new.palm_center_px - old.palm_center_px)) / (pw * dt)
-    rate = abs(math.log(pw / max(old.palm_width, 1e-6))) / dt
-    return speed <= STILL_SPEED and rate <= STILL_RATE
+    (centre under STILL_SPEED palm widths per second, size under STILL_RATE per second), from
+    its velocity (pixels / s) and growth rate (1/s) between two landmark runs."""
+    return math.hypot(*step) <= STILL_SPEED * max(pw, 1e-6) and abs(grow) <= STILL_RATE
 
 
-def _sweeping(tr: _Track, fps: float = 30.0) -> bool:
+def _sweeping(tr: _Track) -> bool:
     """Whether a track moved as the interaction waits for when it is lost: sideways fast, or
-    over wave_min_swing palm widths in its last SWING_FRAMES, or growing (see SWING_FRAMES)."""
+    over wave_min_swing palm widths in its last SWING_S, or growing (see SWING_S)."""
     pw = max(tr.hand.palm_width, 1e-6)
-    if abs(tr.step[0]) * fps >= DEFAULT.hold_sweep_speed * pw:
+    if abs(tr.step[0]) >= DEFAULT.hold_sweep_speed * pw:
         return True
     xs = [x for _, x in tr.xs]
     if xs and max(xs) - min(xs) >= DEFAULT.wave_min_swing * pw:
         return True
-    grow = math.log(tr.sizes[-1] / max(tr.sizes[-2], 1e-6)) * fps if len(tr.sizes) >= 2 else 0.0
-    return grow >= DEFAULT.hold_grow_rate
+    return tr.grow >= DEFAULT.hold_grow_rate
 
 
 def _inside(roi, hand: HandObservation) -> bool:
@@ -252,9 +252,10 @@ class ScheduledTracker:
         self._primary: _Track | None = None
         self._secondary: list[_Track] = []
         self._n = 0
+        self._t = -math.inf  # the frame's time stamp (s)
+        self._period = FramePeriod()  # the frame period: half of it is the waits' tolerance
         self._turn = 0
-        self._owed = False  # an extra turn put off to the next frame (a still primary skips it)
-        self._open_lost = -HOLD_FRAMES - 1  # the frame an open primary was last lost
+        self._lost_n, self._lost_t = 0, -math.inf  # the frame (and time) an open primary was last lost
         self._ghost: _Track | None = None  # that primary, looked for along its motion while holding
         self.stats = {"landmarks": 0, "detect": 0, "frames": 0, "skipped": 0}
 
@@ -262,7 +263,8 @@ class ScheduledTracker:
         return observe_frame(self, frame)
 
     def observe_image(self, bgr: np.ndarray, t: float) -> list[HandObservation]:
-        """Tracks hands in one BGR image (t is unused: the graphs keep no state between frames)."""
+        """Tracks hands in one BGR image taken at time t (s): the waits and speeds are timed by
+        it (a time stamp that does not increase is taken one frame period on)."""
         import cv2
 
         if self._models is None:
@@ -275,6 +277,7 @@ class ScheduledTracker:
         if pic.small is None:
             pic.small = pic.full
         self._n += 1
+        self._stamp(t)
         self.stats["frames"] += 1
         out: list[HandObservation] = []
         p = self._primary
@@ -286,20 +289,30 @@ class ScheduledTracker:
         elif self._skips(p):
             # a still open hand is as it was a frame ago: it is reported as last seen, measured
             # again in the next frame, and an extra turn due now takes its landmark run
+            # (the last frame measured it: a turn due then was put off to this one)
             self.stats["skipped"] += 1
-            due, self._owed = self._owed or self._n % self.extra_every == 0, False
-            out = self._extra(pic) if due else []
+            out = self._extra(pic) if self._due(0) or self._due(-1) else []
         elif not self._follow(pic):  # nothing tracked (or waiting for a lost open hand): look
             if not self._seek(pic):
                 out = self._detect(pic, refine=False)
                 self._follow(pic)
-        elif self._n % self.extra_every == 0 or self._owed:
-            # a still primary's next frame is skipped: the turn waits for it (one model run a frame)
-            self._owed = self._skips(self._primary, ahead=1) and not self._owed
-            out = [] if self._owed else self._extra(pic)
+        elif self._due(0) and not self._skips(self._primary, ahead=1):
+            # (a still primary's next frame is skipped: the turn waits for it, one model run a frame)
+            out = self._extra(pic)
         if self._primary is None:
             return []
         return self._arbitrate([self._primary.hand] + [h for h in out if h is not self._primary.hand])
+
+    def _stamp(self, t: float) -> None:
+        """The frame's time stamp, forced to increase, and the frame period so far."""
+        if not t > self._t:
+            t = self._t + (self._period.dt or 1.0 / 30.0) if math.isfinite(self._t) else float(t)
+        self._t = t
+        self._period.update(t)
+
+    def _due(self, ahead: int) -> bool:
+        """Whether this frame (or the one `ahead` frames on) is one of every `extra_every`-th."""
+        return (self._n + ahead) % self.extra_every == 0
 
     def _follow(self, pic: _Picture) -> bool:
         """The landmark model on the primary; if it is gone, on the strongest secondary (one try:
@@ -319,14 +332,14 @@ class ScheduledTracker:
             elif self._primary.hand is not None and self._primary.hand.is_open and not promoted:
                 # (a secondary promoted just now, lost, is no followed hand lost: its square had
                 # waited for its turn, and a new wait for it had held off the hands in view)
-                self._open_lost, self._ghost = self._n, self._primary
+                self._lost_n, self._lost_t, self._ghost = self._n, self._t, self._primary
             self._primary = None
         return False
 
     def _continues(self, h: HandObservation) -> bool:
         """Whether a hand may take the primary place now: any, unless an open primary was lost
-        less than HOLD_FRAMES ago; then no fist, and for HOLD_FRAMES after a moving one was lost
-        (HOLD_STILL_FRAMES after a still one: the interaction's own waits) only an open hand
+        less than HOLD_S ago; then no fist, and for HOLD_S after a moving one was lost
+        (HOLD_STILL_S after a still one: the interaction's own waits) only an open hand
         that continues it (within SAME_HAND_SIZE of its size, within one palm width of the way
         it went, GHOST_REACH palm widths on from where it was lost) or one that scores TAKEOVER
         x more; its size is the largest of its last RECENT runs."""
@@ -335,8 +348,7 @@ class ScheduledTracker:
         if not h.is_open:
             return False
         g = self._ghost
-        if g is None or g.hand is None or self._n - self._open_lost > (
-                HOLD_FRAMES if _sweeping(g) else HOLD_STILL_FRAMES):
+        if g is None or g.hand is None or self._waited(HOLD_S if _sweeping(g) else HOLD_STILL_S):
             return True
         size = max(g.sizes or (g.hand.palm_width,))
         if score(h) >= TAKEOVER * size:
@@ -356,7 +368,7 @@ class ScheduledTracker:
         motion (where it was, if it hardly moved: under STILL_SPEED)."""
         d = np.array(g.step)
         n = float(np.linalg.norm(d))
-        if n * 30.0 < STILL_SPEED * g.hand.palm_width:
+        if n < STILL_SPEED * g.hand.palm_width:
             return g.hand.palm_center_px
         return g.hand.palm_center_px + d / n * reach * g.hand.palm_width
 
@@ -368,9 +380,9 @@ class ScheduledTracker:
         does. A hand found there that does not continue the lost one joins the secondaries.
         True when the frame's model run went to this."""
         g = self._ghost
-        if g is None or g.hand is None or not self._holding() or (self._n - self._open_lost) % 2 == 0:
+        if g is None or g.hand is None or not self._holding() or (self._n - self._lost_n) % 2 == 0:
             return False
-        k = (self._n - self._open_lost) // 2
+        k = (self._n - self._lost_n) // 2
         dx, dy = self._ahead(g, GHOST_STEPS[k % len(GHOST_STEPS)]) - g.hand.palm_center_px
         W, H = pic.size
         roi = copy.deepcopy(g.roi)
@@ -389,8 +401,13 @@ class ScheduledTracker:
                 and self._n + ahead - p.at == 1)
 
     def _holding(self) -> bool:
-        """Whether an open primary was lost less than HOLD_FRAMES ago (no fist is promoted)."""
-        return self._n - self._open_lost <= HOLD_FRAMES
+        """Whether an open primary was lost no more than HOLD_S ago (no fist is promoted)."""
+        return not self._waited(HOLD_S)
+
+    def _waited(self, wait: float) -> bool:
+        """Whether the last open primary was lost over `wait` s ago (half a frame's tolerance for
+        rounding, as in the gesture layer's gap tests)."""
+        return longer(self._t - self._lost_t, wait, self._period.dt)
 
     def _refresh(self, pic: _Picture, tr: _Track) -> bool:
         """The landmark model on a track's square; a hand just detected gets up to `settle`
@@ -413,14 +430,17 @@ class ScheduledTracker:
                 break
         if hand is None:
             return False
-        tr.still = not fresh and _still(tr.hand, hand, self._n - tr.at)
-        if not fresh:
-            d = (hand.palm_center_px - tr.hand.palm_center_px) / max(self._n - tr.at, 1)
+        if not fresh:  # velocity and growth since its last run, per second of the time stamps
+            dt = max(self._t - tr.t, 1e-6)
+            d = (hand.palm_center_px - tr.hand.palm_center_px) / dt
             tr.step = (float(d[0]), float(d[1]))
+            tr.grow = math.log(max(hand.palm_width, 1e-6) / max(tr.hand.palm_width, 1e-6)) / dt
+        tr.still = not fresh and _still(tr.step, tr.grow, hand.palm_width)
         tr.sizes = (*tr.sizes, hand.palm_width)[-RECENT:] if not fresh else (hand.palm_width,)
-        x = (self._n, float(hand.palm_center_px[0]))
-        tr.xs = tuple(p for p in (*tr.xs, x) if p[0] > self._n - SWING_FRAMES) if not fresh else (x,)
-        tr.hand, tr.roi, tr.at = hand, roi, self._n
+        x = (self._t, float(hand.palm_center_px[0]))
+        recent = lambda p: not longer(self._t - p[0], SWING_S, self._period.dt)  # noqa: E731
+        tr.xs = tuple(filter(recent, (*tr.xs, x))) if not fresh else (x,)
+        tr.hand, tr.roi, tr.at, tr.t = hand, roi, self._n, self._t
         return True
 
     def _extra(self, pic: _Picture) -> list[HandObservation]:
@@ -483,7 +503,7 @@ class ScheduledTracker:
 
     def _promote(self) -> None:
         """The strongest secondary becomes the primary (a refined one before a bare detection,
-        which the detector listed largest first). For HOLD_FRAMES after an open primary was lost
+        which the detector listed largest first). For HOLD_S after an open primary was lost
         no fist is promoted: in dim light a waving hand drops out in every fast swing, and a
         signer's fist promoted then held the primary place while the detector looked every
         third frame only (dim3_06); meanwhile the detector runs on every frame."""

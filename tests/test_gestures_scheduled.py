@@ -5,6 +5,7 @@ Fake models stand in for MediaPipe (numpy only)."""
 from dataclasses import dataclass
 
 import numpy as np
+import pytest
 from gestures_hands import hand
 
 from gestures.scheduled import ScheduledTracker
@@ -328,3 +329,35 @@ def test_a_lost_hand_moving_up_or_down_is_waited_for_a_tenth_of_a_second_only():
         return signer + [(400, 240, 32)]
     out, _ = run(scene, 45)
     assert all(hs and abs(hs[0].palm_width - 32) < 2 for hs in out[35:])
+
+
+def run_timed(scene, seconds, fps):
+    """The tracker fed `scene(t)` at `fps` for `seconds`: [(t, hands)]."""
+    models = FakeModels(scene)
+    tr = ScheduledTracker(models=models)
+    out = []
+    for i in range(round(seconds * fps)):
+        models.frame = t = i / fps
+        out.append((t, tr.observe_image(np.zeros((480, 640, 3), np.uint8), t)))
+    return out
+
+
+def taken_over(out, size, after):
+    """The first time after `after` from which a hand of `size` is the primary in every frame."""
+    ts = [t for t, hs in out if t >= after and not (hs and abs(hs[0].palm_width - size) < 2)]
+    return max(ts, default=after - 1.0) + min(t2 - t1 for (t1, _), (t2, _) in zip(out, out[1:], strict=False))
+
+
+@pytest.mark.parametrize("fps", [15.0, 30.0, 60.0])
+def test_the_waits_for_a_lost_hand_last_as_long_at_any_frame_rate(fps):
+    # a hand moving sideways at 2 palm widths per second (1 over the last 0.5 s), lost at 1 s: a
+    # smaller secondary takes its place 0.5 s later, whatever the frame rate ...
+    def sweeping(t):
+        return [(120, 400, 50)] + ([(200 + 160 * t, 240, 80)] if t < 1.0 else [])
+    delay = taken_over(run_timed(sweeping, 2.0, fps), 50, 1.0) - 1.0
+    assert 0.5 <= delay <= 0.5 + 1.5 / fps + 1e-9
+    # ... and 0.1 s after one moving down (not sweeping as the interaction means it)
+    def falling(t):
+        return [(400, 240, 32)] + ([(560, 200 + 360 * t, 45)] if t < 1.0 else [])
+    delay = taken_over(run_timed(falling, 1.6, fps), 32, 1.0) - 1.0
+    assert 0.1 <= delay <= 0.1 + 1.5 / fps + 1e-9
