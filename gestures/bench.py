@@ -2,7 +2,7 @@
 
 Times HandTracker.observe per frame on real 640x480 clips of the shared media (one and two
 hands allowed) and the pure gesture layer (Interaction.update) per frame; `--scheduled` compares
-the scheduled tracker's schedules on the same generated clips.
+the kiosk's landmarker and the scheduled tracker's schedules on the same generated clips.
 """
 
 from __future__ import annotations
@@ -73,46 +73,66 @@ def bench_zoom(media, num_hands: int = 1, seed: int = 3, clips: int = 3) -> list
     return rows
 
 
-# the scheduled tracker's schedules compared by --scheduled: the one before the still-hand skip and
-# the refine margin, and the default
+# the scheduled tracker's schedules --scheduled can compare: the one before the still-hand skip
+# and the refine margin, and the default; "plain" is the kiosk's landmarker (num_hands=2, the
+# picture scaled to 640 wide), as the reports' --tracker plain
 SCHEDULES = {"v7": {"skip_still": False, "refine_margin": 0.0}, "now": {}}
+COMPARED = ("plain", "now")  # --scheduled's default
+
+
+def _tracker(name: str, models):
+    from gestures import scheduled, tuning_eval
+
+    if name == "plain":
+        return tuning_eval.make_tracker("plain", 2)
+    return scheduled.ScheduledTracker(models=models, **SCHEDULES[name])
 
 
 def bench_scheduled(media, sets: tuple[str, ...] = ("dim", "near", "far"), seed: int = 1, clips: int = 6,
-                    reps: int = 2) -> list[dict]:
-    """The scheduled tracker's schedules (SCHEDULES) on the same rendered tuning clips, one after
-    the other on each clip (the order alternating), so that their CPU times are side by side:
-    CPU ms per frame mean / p95 and model runs per frame."""
+                    reps: int = 2, names: tuple[str, ...] = COMPARED) -> list[dict]:
+    """Trackers (`names`: "plain" or a schedule of SCHEDULES) on the same rendered tuning clips,
+    one after the other on each clip (the order alternating), so that their CPU times are side by
+    side: CPU ms per frame mean / p95 / max and (scheduled) model runs per frame."""
     from gestures import scheduled, tuning, tuning_eval
 
+    bad = [n for n in names if n != "plain" and n not in SCHEDULES]
+    if bad or not names:
+        raise ValueError(f"unknown tracker {', '.join(bad) or '(none)'}: plain, {', '.join(SCHEDULES)}")
     rendered = [tuning.render_clip(c, s, media, tuning_eval._patch(media, c.still))
                 for s in sets for c in tuning.clips(s, seed, clips)]
     models = scheduled.MediaPipeModels()
-    cpu: dict[str, list[float]] = {k: [] for k in SCHEDULES}
-    runs: dict[str, dict] = {k: {} for k in SCHEDULES}
+    cpu: dict[str, list[float]] = {k: [] for k in names}
+    runs: dict[str, dict] = {k: {} for k in names}
     try:
         for rep in range(reps):
             for ci, frames in enumerate(rendered):
-                order = list(SCHEDULES) if (rep + ci) % 2 == 0 else list(SCHEDULES)[::-1]
+                order = list(names) if (rep + ci) % 2 == 0 else list(names)[::-1]
                 for name in order:
-                    tr = scheduled.ScheduledTracker(models=models, **SCHEDULES[name])
-                    for k, img in enumerate(frames):
-                        c0 = time.process_time()
-                        tr.observe_image(img, k / 30.0)
-                        cpu[name].append(1000.0 * (time.process_time() - c0))
-                    for key, v in tr.stats.items():
+                    tr = _tracker(name, models)
+                    try:
+                        for k, img in enumerate(frames):
+                            c0 = time.process_time()
+                            tr.observe_image(img, k / 30.0)
+                            cpu[name].append(1000.0 * (time.process_time() - c0))
+                    finally:
+                        if name == "plain":
+                            tr.close()  # (the scheduled ones share `models`)
+                    for key, v in getattr(tr, "stats", {"frames": len(frames)}).items():
                         runs[name][key] = runs[name].get(key, 0) + v
     finally:
         models.close()
-    rows = []
-    for name, c in cpu.items():
-        a, n = np.array(c), max(runs[name].get("frames", 0), 1)
-        rows.append({"schedule": name, "sets": ",".join(sets), "seed": seed, "clips": len(rendered),
-                     "frames": n, "cpu_ms_mean": round(float(a.mean()), 2),
-                     "cpu_ms_p95": round(float(np.percentile(a, 95)), 1),
-                     "landmarks_per_frame": round(runs[name]["landmarks"] / n, 3),
-                     "detect_per_frame": round(runs[name]["detect"] / n, 3)})
-    return rows
+    return [_bench_row(name, cpu[name], runs[name], sets, seed, len(rendered)) for name in names]
+
+
+def _bench_row(name: str, cpu: list[float], runs: dict, sets, seed: int, clips: int) -> dict:
+    a, n = np.array(cpu), max(runs.get("frames", 0), 1)
+    row = {"schedule": name, "sets": ",".join(sets), "seed": seed, "clips": clips, "frames": n,
+           "cpu_ms_mean": round(float(a.mean()), 2), "cpu_ms_p95": round(float(np.percentile(a, 95)), 1),
+           "cpu_ms_max": round(float(a.max()), 1)}
+    if "landmarks" in runs:
+        row["landmarks_per_frame"] = round(runs["landmarks"] / n, 3)
+        row["detect_per_frame"] = round(runs["detect"] / n, 3)
+    return row
 
 
 def bench_interaction(frames: int = 3000) -> dict:
@@ -139,14 +159,21 @@ def main() -> None:
     ap.add_argument("--scheduled", action="store_true",
                     help="the scheduled tracker's schedules side by side on generated tuning clips")
     ap.add_argument("--seed", type=int, default=1, help="with --scheduled: the tuning seed of the clips")
+    ap.add_argument("--compare", default=",".join(COMPARED),
+                    help=f"with --scheduled: the trackers, plain and/or {', '.join(SCHEDULES)}")
     args = ap.parse_args()
     media = media_dir()
     if media is None:
         raise SystemExit("shared media not found: set WATERDROP_MEDIA")
     if args.scheduled:
-        rows = bench_scheduled(media, seed=args.seed)
-        print(json.dumps({"load_avg": [round(v, 2) for v in os.getloadavg()], "scheduled": rows},
-                         indent=None if args.json else 1))
+        load = [round(v, 2) for v in os.getloadavg()]
+        names = tuple(n.strip() for n in args.compare.split(",") if n.strip())
+        try:
+            rows = bench_scheduled(media, seed=args.seed, names=names)
+        except ValueError as e:
+            raise SystemExit(f"waterdrop: error: --compare: {e}") from None
+        print(json.dumps({"load_avg_before": load, "load_avg": [round(v, 2) for v in os.getloadavg()],
+                          "scheduled": rows}, indent=None if args.json else 1))
         return
     if args.zoom:
         rows = bench_zoom(media)
