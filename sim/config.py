@@ -19,6 +19,7 @@ CONTAINER_KINDS = ("glass", "box", "none")
 SURFACE_TENSION_MODELS = ("csf", "mean_curvature", "paper")
 SOLVERS = ("wcsph", "dfsph")
 DENSITY_KINDS = ("summation", "continuity")
+CONTINUITY_GRADIENTS = ("renormalised", "plain")
 
 
 @dataclass
@@ -68,6 +69,9 @@ class PhysicsConfig:
     # this strength; sim/continuity.py) or "summation" (sum_j m W_ij each step, as DFSPH always)
     density: str = "continuity"
     density_diffusion: float = 0.1
+    # the continuity equation's velocity divergence: "renormalised" (exact for a linear velocity
+    # field where a free surface cuts the kernel off; sim/continuity.py) or "plain" (the SPH sum)
+    continuity_gradient: str = "renormalised"
     # DFSPH (sim/schemes/dfsph.py): the solves stop at a mean density error (fraction of rho0)
     # and a mean density change per step (dt |D rho / Dt| / rho0) below these, or at the cap
     density_tolerance: float = 0.0005
@@ -160,7 +164,7 @@ def _read_physics(cfg: PhysicsConfig, s: dict) -> None:
                     "energy_budget", "max_neighbours", "accepted_density_error", "artificial_viscosity",
                     "surface_tension_model", "solver", "density_tolerance", "divergence_tolerance",
                     "max_iterations", "velocity_cfl", "dt_min", "dt_max", "peak_density_error", "density",
-                    "density_diffusion"})
+                    "density_diffusion", "continuity_gradient"})
     cfg.pressure = _choice(s, p, "pressure", cfg.pressure, PRESSURE_FORMS)
     cfg.eos = _choice(s, p, "eos", cfg.eos, EOS_KINDS)
     cfg.stiffness = _num(s, p, "stiffness", cfg.stiffness, 0.0, lo_open=True)
@@ -174,6 +178,8 @@ def _read_physics(cfg: PhysicsConfig, s: dict) -> None:
     cfg.solver = _choice(s, p, "solver", cfg.solver, SOLVERS)
     cfg.density = _choice(s, p, "density", cfg.density, DENSITY_KINDS)
     cfg.density_diffusion = _num(s, p, "density_diffusion", cfg.density_diffusion, 0.0, 1.0)
+    cfg.continuity_gradient = _choice(s, p, "continuity_gradient", cfg.continuity_gradient,
+                                      CONTINUITY_GRADIENTS)
     if cfg.solver != "wcsph":
         if s.get("density") == "continuity":
             raise ConfigError("physics.density: \"continuity\" is for physics.solver = \"wcsph\" (DFSPH "

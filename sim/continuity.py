@@ -5,7 +5,22 @@ physics.density_diffusion), for the WCSPH scheme.
                    + delta h c sum_j 2 (rho_ji - rho^H_ji) (x_j - x_i) . grad_i W_ij / (r_ij^2 + 0.01 h^2) V_j
 
 The first sum is the continuity equation in its SPH form (Monaghan 1992); the second is the same
-sum over the container's wall particles (their gradient share G, sim/walls.py). The last is the
+sum over the container's wall particles (their gradient share G, sim/walls.py).
+
+Away from the walls the first sum is renormalised (physics.continuity_gradient = "renormalised",
+the default; Randles & Libersky 1996, "Smoothed particle hydrodynamics: some recent improvements
+and applications", CMAME 139): with M_i = sum_j V_j (x_j - x_i) grad W_ij^T and
+L_i = sum_j V_j (v_j - v_i) grad W_ij^T, the velocity gradient L_i M_i^-1 is exact for a linear
+velocity field also where a free surface cuts the kernel off, and
+    D rho_i / Dt = -rho_i tr(L_i M_i^-1) tr(M_i) / 3.
+Why: the plain sum is tr(L_i); at a free surface M_i is not the identity, so a shear or a
+stretch that keeps the volume (a drop's l = 2 oscillation, the corners of a cube rounding)
+reads as a compression there. That spurious pressure, in phase with the surface's velocity,
+fed a drop's oscillation (amplitude x1.8 a period instead of Lamb's x0.82) and left a cube of
+water held as a rounded cube. The last factor, M's filled share, counts a true compression as the
+plain sum does: fully renormalised, water thrown against the world's hard bounds read 2.7 rho0.
+Spray, a line or a sheet of particles (an eigenvalue of M below 0.25; 1 in the bulk, about 0.5
+on a flat surface) and particles within the walls' reach keep the plain sum. The last term is the
 density diffusion of Molteni & Colagrossi (2009, "A simple procedure to improve the pressure
 evaluation in hydrodynamic context using the SPH", Comput. Phys. Commun. 180), applied to the
 density minus its hydrostatic part, rho^H_ji = (rho0 / c^2) g . (x_j - x_i), as Fourtakas et al.
@@ -28,6 +43,8 @@ import taichi as ti
 
 from sim.config import PhysicsConfig
 
+MIN_EIGENVALUE = 0.25  # of M_i: 1 in the bulk, about 0.5 on a flat free surface, 0 in a line of spray
+
 
 @ti.data_oriented
 class ContinuityDensity:
@@ -41,6 +58,7 @@ class ContinuityDensity:
         self.delta_hc = cfg.density_diffusion * cfg.h * cfg.sound_speed
         self.hydro = cfg.rest_density / cfg.stiffness  # rho0 / c^2
         self.eps = 0.01 * cfg.h * cfg.h
+        self.renormalised = cfg.continuity_gradient == "renormalised"
 
     def give(self, densities: np.ndarray | None, excess: np.ndarray | None = None) -> None:
         """Densities of the particles being loaded (in their order), or None to start afresh:
@@ -93,14 +111,36 @@ class ContinuityDensity:
         xi, vi, ri = P.x[i], P.v[i], self.rho[i]
         div = 0.0
         diff = 0.0
+        grad_v = ti.math.mat3(0.0)  # L_i
+        moment = ti.math.mat3(0.0)  # M_i
         for k in range(P.grid.nnbr[i]):
             j = P.grid.nbr[i, k]
             d = xi - P.x[j]
             gw = P.grad_w(d)
             div += P.mass * (vi - P.v[j]).dot(gw)
+            if ti.static(self.renormalised):
+                vol = P.mass / self.rho[j]
+                grad_v += vol * (P.v[j] - vi).outer_product(gw)
+                moment -= vol * d.outer_product(gw)
             if ti.static(self.delta_hc > 0.0):
                 drho = self.rho[j] - ri - self.hydro * P.gravity.dot(-d)
                 diff += 2.0 * drho * (-d).dot(gw) / (d.dot(d) + self.eps) * P.mass / self.rho[j]
+        if ti.static(self.renormalised):
+            div = self._renormalised(xi, ri, div, grad_v, moment)
         if ti.static(self.W.active):  # G is 0 beyond the walls' reach
             div += P.rho0 * (vi - self.W.velocity_at(xi)).dot(self.W.gradient(xi))
         return div + self.delta_hc * diff
+
+    @ti.func
+    def _renormalised(self, xi, ri, plain, grad_v, moment):
+        """-rho tr(L M^-1) tr(M) / 3 where M is well conditioned and no wall is in reach, else the
+        plain sum. M is symmetric (a radial kernel's gradient lies along d)."""
+        div = plain
+        free = True
+        if ti.static(self.W.active):
+            free = self.W.gradient(xi).norm_sqr() == 0.0
+        if free:
+            ev, _ = ti.sym_eig(moment)
+            if ti.min(ev[0], ev[1], ev[2]) > MIN_EIGENVALUE:
+                div = -ri * (grad_v @ moment.inverse()).trace() * moment.trace() / 3.0
+        return div

@@ -67,12 +67,16 @@ def test_density_keys():
     assert summed.density == "summation"
     assert PhysicsConfig.from_scene({"physics": {"solver": "dfsph"}}).density == "summation"
     assert PhysicsConfig.from_scene({"physics": {"density_diffusion": 0.2}}).density_diffusion == 0.2
+    assert PhysicsConfig.from_scene({}).continuity_gradient == "renormalised"
+    plain = PhysicsConfig.from_scene({"physics": {"continuity_gradient": "plain"}})
+    assert plain.continuity_gradient == "plain"
 
 
 @pytest.mark.parametrize("physics, key", [
     ({"density": "integrated"}, "physics.density"),
     ({"density": "continuity", "solver": "dfsph"}, "physics.density"),
     ({"density_diffusion": -0.1}, "physics.density_diffusion"),
+    ({"continuity_gradient": "corrected"}, "physics.continuity_gradient"),
 ])
 def test_density_errors_name_the_key(physics, key):
     with pytest.raises(ConfigError) as e:

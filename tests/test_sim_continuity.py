@@ -1,0 +1,46 @@
+"""The continuity density at a free surface: a flow that keeps the volume does not compress it."""
+
+import numpy as np
+import pytest
+
+import sim
+
+RHO0 = 1000.0
+
+
+def _drop(gradient: str) -> dict:
+    """A lattice sphere of 672 particles in zero gravity, one fixed step of 0.1 ms."""
+    physics = {"stiffness": 100.0, "gravity": [0, 0, 0], "dt": 1e-4, "continuity_gradient": gradient}
+    return {"physics": physics,
+            "fluid": {"spacing": 0.01, "sphere": [{"center": [0, 0, 0], "radius": 0.06}]},
+            "container": {"type": "none"}, "world": {"min": [-0.5] * 3, "max": [0.5] * 3}}
+
+
+def _density_change(gradient: str, strain: list[float]) -> tuple[np.ndarray, np.ndarray]:
+    """rho - rho0 after one step from rest density with the linear velocity field
+    v = diag(strain) (x - centre); and each particle's distance from the centre."""
+    f = sim.build(_drop(gradient))
+    x = f.state().positions
+    d = x - x.mean(axis=0)
+    v = (d * np.array(strain, np.float32)).astype(np.float32)
+    f.set_particles(x, v, np.full(len(x), RHO0, np.float32))
+    f.advance(1e-4)
+    return f.state().densities.astype(np.float64) - RHO0, np.linalg.norm(d, axis=1)
+
+
+def test_a_volume_keeping_stretch_leaves_the_surface_uncompressed():
+    strain = [-0.5, 1.0, -0.5]  # a drop's l = 2 motion: divergence free
+    plain, _ = _density_change("plain", strain)
+    renormalised, _ = _density_change("renormalised", strain)
+    assert np.abs(plain).max() > 0.01  # the plain sum reads a compression at the surface
+    assert np.abs(renormalised).max() < 1e-3 * np.abs(plain).max()
+
+
+def test_a_uniform_compression_reads_the_same_in_both_forms():
+    strain = [-1.0, -1.0, -1.0]
+    plain, r = _density_change("plain", strain)
+    renormalised, _ = _density_change("renormalised", strain)
+    assert plain[r < 0.03].min() > 0.0
+    # rho div v = 3 rho0 in the bulk; at the surface the kernel's filled share of it, in both
+    assert renormalised[r < 0.03] == pytest.approx(3 * RHO0 * 1e-4, rel=0.01)
+    assert renormalised == pytest.approx(plain, rel=1e-3, abs=1e-4)
