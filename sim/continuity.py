@@ -134,13 +134,13 @@ class ContinuityDensity:
     @ti.func
     def _renormalised(self, xi, ri, plain, grad_v, moment):
         """-rho tr(L M^-1) tr(M) / 3 where M is well conditioned and no wall is in reach, else the
-        plain sum. M is symmetric (a radial kernel's gradient lies along d)."""
+        plain sum. M is symmetric (a radial kernel's gradient lies along d) but for rounding."""
         div = plain
         free = True
         if ti.static(self.W.active):
             free = self.W.gradient(xi).norm_sqr() == 0.0
         if free:
-            ev, _ = ti.sym_eig(moment)
+            ev, _ = ti.sym_eig(0.5 * (moment + moment.transpose()))
             if ti.min(ev[0], ev[1], ev[2]) > MIN_EIGENVALUE:
                 div = -ri * (grad_v @ moment.inverse()).trace() * moment.trace() / 3.0
         return div
