@@ -56,6 +56,7 @@ class Sample:
     tips: tuple[float, float] = (0.0, 0.0)  # mean of the four long fingertips
     inside: bool = True  # the palm lies inside the image (its size is measured, not guessed)
     settled: bool = False  # a fresh detection's size re-measured until it held (HandObservation.settled)
+    creep_pw: float = 0.0  # the raw palm width of a creeping reading (HandObservation.creeping; 0: none)
 
     def point(self, name: str) -> tuple[float, float]:
         return (self.x, self.y) if name == "palm" else getattr(self, name)
@@ -198,6 +199,7 @@ class PushDetector:
         self._fast_at = -math.inf  # the last sample of a fast sideways motion
         self._start: float | None = None
         self._settle: _Settle | None = None  # the settle window of the latest (re)detection
+        self._creeps: deque[tuple[float, float]] = deque()  # (t, raw palm width) of creeping readings
         self.armed = True
         self._slow_since: float | None = None
 
@@ -221,13 +223,19 @@ class PushDetector:
             self._settle.seen = max(self._settle.seen, s.pw)
         smeared = self._smeared(s)
         self._samples.append((s, self._settle, smeared))
+        if s.creep_pw > 0.0:
+            self._creeps.append((s.t, s.creep_pw))
         keep = max(cfg.push_window_s, 0.2)
         while self._samples and self._samples[0][0].t < s.t - keep:
             self._samples.popleft()
+        while self._creeps and self._creeps[0][0] < s.t - keep:
+            self._creeps.popleft()
         if not self.armed:
             self._rearm(s)
             return False
         if fresh or s.t - self._start < cfg.push_min_track_s or not s.open or not s.inside:
+            return False
+        if s.creep_pw > 0.0:  # the landmarks are still growing to the hand's size: no push
             return False
         if smeared:
             # a push comes closer, not sideways: a size that jumps while the hand sweeps is the
@@ -255,7 +263,10 @@ class PushDetector:
         settle window: the sizes from before a bridged loss keep theirs. A size measured while
         the hand moved fast sideways is no base: a long exposure smears the moving hand and its
         landmarks come out up to 40 % small, and the true size once it slows read as a push
-        (dim tuning: a wave's fast swing, a swipe that stopped)."""
+        (dim tuning: a wave's fast swing, a swipe that stopped). No size counts as less than a
+        creeping reading after it (HandObservation.creeping: the landmarks were still growing to
+        the hand's size, so every size read before was small; dim6_02: a still hand read at 46 px
+        for a second crept to its 62 px)."""
         best, best_pw = None, math.inf
         for p, w, smeared in self._samples:
             if p.t < w.end:
@@ -264,6 +275,7 @@ class PushDetector:
                 continue
             else:
                 pw = p.pw
+            pw = max([pw] + [c for t, c in self._creeps if t >= p.t])
             if pw < best_pw:
                 best, best_pw = p, pw
         return best, best_pw
@@ -285,6 +297,7 @@ class PushDetector:
     def reacquire(self) -> None:
         """The hand was missing for a while: its size history starts again (armed state kept)."""
         self._samples.clear()
+        self._creeps.clear()
         self._start = None
         self._slow_since = None
 
@@ -320,6 +333,7 @@ class PushDetector:
             if s.t - self._slow_since >= cfg.push_rearm_s:
                 self.armed = True
                 self._samples.clear()
+                self._creeps.clear()
                 self._start = s.t - max(cfg.push_settle_s, cfg.push_min_track_s)  # tracked all along
                 self._settle = _Settle(self._start + cfg.push_settle_s, s.pw)
                 self._samples.append((s, self._settle, False))
@@ -410,7 +424,7 @@ class GestureClassifier:
         inside = bool(((palm >= m) & (palm <= 1.0 - m)).all())
         s = Sample(t, float(c[0]), float(c[1]), pw, hand.is_open,
                    wrist=(float(w[0]), float(w[1])), tips=(float(f[0]), float(f[1])), inside=inside,
-                   settled=hand.settled)
+                   settled=hand.settled, creep_pw=pw_raw if hand.creeping else 0.0)
         self.last = s
         out = []
         seen = [wd.update(s, fdt) for wd in self.waves]  # every detector sees every sample

@@ -145,7 +145,7 @@ def parse_frame(line: str, lineno: int, image_size: tuple[int, int], name: str =
         if not isinstance(score, int | float):
             raise RecordingError(f"{where}: hands[{k}].score must be a number")
         obs.append(HandObservation(lm, w, image_size, str(h.get("handedness", "Unknown")), float(score),
-                                   settled=h.get("settled") is True))
+                                   settled=h.get("settled") is True, creeping=h.get("creeping") is True))
     return Frame(index=idx, t=float(t), image=None, hands=obs)
 
 

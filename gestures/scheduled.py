@@ -22,7 +22,9 @@ HandLandmarkCpu subgraphs, full models) and the schedule is ours:
   motion on alternate frames, the detector on the others;
 - the largest new hand a detection finds gets its landmarks in the same frame;
 - while the primary is a fist (it cannot gesture) the detector runs instead of its landmarks
-  on alternate frames.
+  on alternate frames;
+- a primary that grew since its last run is run again on its new square in the same frame: a
+  reading that grows again is landmarks creeping up to the hand's size, flagged `creeping`.
 
 So a frame costs one landmark model, plus one more model run every `extra_every` frames; and a
 hand coming in while others are tracked is found within `2 * extra_every` frames. A secondary
@@ -78,6 +80,14 @@ RECENT = 5
 # at hold_grow_rate; else HOLD_STILL_S (a signer's hand moving down, lost, had held a visitor's
 # waving hand out of the primary place for 16 frames)
 SWING_S = DEFAULT.hold_swing_s
+# a primary grown by over PROBE_GROWTH since its last run gets one more run on the square its new
+# landmarks give, in the same frame: a hand growing in the picture reads about the same again
+# (1.00-1.05 on tuning pushes), landmarks still creeping up to the hand's size from a small reading
+# grow again (1.04-1.15 a run: dim6_02, a still 63 px hand read at 46 px for a second that crept
+# to 62 px in 4 frames, a false push). Grown by over CREEP the re-run is taken, and the hand
+# reported `creeping`: the sizes read before it were small, no base for a push
+PROBE_GROWTH = 1.04
+CREEP = 1.06
 
 _DETECT = """
 input_stream: "image"
@@ -241,13 +251,14 @@ class ScheduledTracker:
     def __init__(self, extra_every: int = 3, detect_turns: int = 2, main_width: int = 640,
                  tile_frac: float = 0.5, min_detection: float = 0.5, min_presence: float = 0.5,
                  settle: int = 3, landmark_model: str = "full", skip_still: bool = True,
-                 refine_margin: float = REFINE_MARGIN, models=None) -> None:
+                 refine_margin: float = REFINE_MARGIN, probe: bool = True, models=None) -> None:
         self._models = models if models is not None else MediaPipeModels(min_detection, min_presence,
                                                                           landmark_model)
         self.api = "scheduled"
         self.extra_every, self.detect_turns = max(1, int(extra_every)), max(1, int(detect_turns))
         self.main_width, self.tile_frac, self.settle = main_width, tile_frac, settle
         self.skip_still, self.refine_margin = skip_still, refine_margin
+        self.probe = probe  # the re-run of a grown primary (PROBE_GROWTH, CREEP)
         self._looks = 0
         self._primary: _Track | None = None
         self._secondary: list[_Track] = []
@@ -323,7 +334,7 @@ class ScheduledTracker:
                 self._promote()
             if self._primary is None:
                 return False
-            if self._refresh(pic, self._primary):
+            if self._refresh(pic, self._primary, probe=self.probe):
                 if not promoted or self._continues(self._primary.hand):
                     return True
                 # a bare detection promoted while waiting for a lost open hand turned out a fist,
@@ -409,25 +420,22 @@ class ScheduledTracker:
         rounding, as in the gesture layer's gap tests)."""
         return longer(self._t - self._lost_t, wait, self._period.dt)
 
-    def _refresh(self, pic: _Picture, tr: _Track) -> bool:
+    def _refresh(self, pic: _Picture, tr: _Track, probe: bool = False) -> bool:
         """The landmark model on a track's square; a hand just detected gets up to `settle`
         more runs on its own square in the same frame, until its size holds within 8 %. (The
         first landmarks from a detection's square come out as small as 0.45-0.55 of the hand
         and grow to its size over 3-6 frames, which looked like a push: a false push 0.3 s after
-        a 93 px hand was found at 50 px, a push missed under the guard against it.)"""
+        a 93 px hand was found at 50 px, a push missed under the guard against it.) With `probe`,
+        one that grew by PROBE_GROWTH since its last run is re-run once (see CREEP)."""
         fresh = tr.hand is None
         hand, roi = self._landmarks(pic, tr.roi)
-        for _ in range(self.settle if fresh else 0):
-            if hand is None:
-                break
+        if fresh:
+            hand, roi = self._settle(pic, hand, roi)
+        elif probe and hand is not None and hand.palm_width > PROBE_GROWTH * tr.hand.palm_width:
             again, roi2 = self._landmarks(pic, roi)
-            if again is None:
-                break
-            grew = again.palm_width / hand.palm_width
-            hand, roi = again, roi2
-            if abs(grew - 1.0) < 0.08:
-                hand.settled = True  # its size is no first guess: the push may grow from it
-                break
+            if again is not None and again.palm_width > CREEP * hand.palm_width:
+                hand, roi = again, roi2
+                hand.creeping = True
         if hand is None:
             return False
         if not fresh:  # velocity and growth since its last run, per second of the time stamps
@@ -442,6 +450,22 @@ class ScheduledTracker:
         tr.xs = tuple(filter(recent, (*tr.xs, x))) if not fresh else (x,)
         tr.hand, tr.roi, tr.at, tr.t = hand, roi, self._n, self._t
         return True
+
+    def _settle(self, pic: _Picture, hand: HandObservation | None, roi):
+        """Up to `settle` more runs on a fresh detection's own square until its size holds
+        within 8 % (then it is flagged `settled`)."""
+        for _ in range(self.settle):
+            if hand is None:
+                break
+            again, roi2 = self._landmarks(pic, roi)
+            if again is None:
+                break
+            grew = again.palm_width / hand.palm_width
+            hand, roi = again, roi2
+            if abs(grew - 1.0) < 0.08:
+                hand.settled = True  # its size is no first guess: the push may grow from it
+                break
+        return hand, roi
 
     def _extra(self, pic: _Picture) -> list[HandObservation]:
         """One more model run: the palm detector, or (on alternate turns) one secondary."""

@@ -33,7 +33,7 @@ FPS = 30.0
 # scheduled-lite: the same schedule with the lite landmark model
 TRACKERS = ("plain", "scheduled", "scheduled-lite", "zoom")
 # part of the cache key: a changed tracker tracks again
-VERSIONS = {"zoom": "4", "scheduled": "13", "scheduled-lite": "13"}
+VERSIONS = {"zoom": "4", "scheduled": "14", "scheduled-lite": "14"}
 
 
 def _tag(tracker_kind: str) -> str:

@@ -22,7 +22,10 @@ class HandObservation:
     (unmirrored), z relative depth in the same scale as x. world: (21, 3) metres about the hand's
     centre, or None. image_size: (width, height) in pixels. handedness as reported by the model.
     settled: a fresh detection whose landmarks the tracker re-ran on their own square until the
-    size held (so not a first guess up to 25 % small).
+    size held (so not a first guess up to 25 % small). creeping: the tracker ran the landmark
+    model again on the square these landmarks give, in the same frame, and the hand came out larger
+    again: its landmarks were still growing to the hand's size from a small reading (these are the
+    re-run's), so the sizes read before were small too.
     """
 
     landmarks: np.ndarray
@@ -31,6 +34,7 @@ class HandObservation:
     handedness: str = "Unknown"
     score: float = 1.0
     settled: bool = False
+    creeping: bool = False
 
     def __post_init__(self) -> None:
         self.landmarks = np.asarray(self.landmarks, dtype=np.float64).reshape(21, 3)
@@ -98,6 +102,8 @@ class HandObservation:
             d["world"] = np.round(self.world, digits).tolist()
         if self.settled:
             d["settled"] = True
+        if self.creeping:
+            d["creeping"] = True
         return d
 
     @classmethod
@@ -109,6 +115,7 @@ class HandObservation:
             handedness=str(d.get("handedness", "Unknown")),
             score=float(d.get("score", 1.0)),
             settled=bool(d.get("settled", False)),
+            creeping=bool(d.get("creeping", False)),
         )
 
 

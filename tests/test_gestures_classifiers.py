@@ -345,3 +345,30 @@ def test_a_wave_lost_for_longer_than_the_bridge_is_still_one_wave():
     # (no turn for under wave_end_s), so it is one wave; after a longer pause it is a new one
     assert names(trajectory(wave_fn(1.5, 0.8), 5.0, gaps=((2.0, 2.7),))) == ["wave"]
     assert names(trajectory(wave_fn(1.5, 0.8), 5.5, gaps=((2.0, 3.4),))) == ["wave", "wave"]
+
+
+def _creep(flagged: set[int]):
+    """A still hand read at 46 px for 1.2 s whose landmarks then creep to its 62 px over four
+    frames (dim6_02); the frames in `flagged` are reported `creeping` by the tracker."""
+    sizes = [46.0, 49.0, 53.0, 59.0, 62.0]
+
+    def f(t):
+        k = int(round(t * 30)) - 36
+        h = hand(320, 240, sizes[min(max(k, 0), 4)])
+        h.creeping = k in flagged
+        return h
+    return f
+
+
+def test_landmarks_creeping_up_to_a_still_hands_size_are_no_push():
+    assert names(trajectory(_creep(set()), 2.5)) == ["push"]  # read as sizes alone: a push
+    # the tracker's re-run grew the reading at 53 px again: no size before it is a base below it
+    assert names(trajectory(_creep({2}), 2.5)) == []
+    # a push whose growth came out creeping in one frame only, early on, is still a push
+    push = push_fn(1.0, 2.0, 0.8, 1.3, pw=50)
+
+    def flagged(t):
+        h = push(t)
+        h.creeping = int(round(t * 30)) == 25
+        return h
+    assert names(trajectory(flagged, 2.5)) == ["push"]

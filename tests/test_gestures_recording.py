@@ -43,6 +43,16 @@ def test_a_settled_detection_replays_as_settled(tmp_path):
     assert [o.settled for o in frames[0].hands] == [True, False]
 
 
+def test_a_creeping_reading_replays_as_creeping(tmp_path):
+    # no size before a creeping reading is a base for a push: a replay must know which it was
+    h = hand(300, 240, 60)
+    h.creeping = True
+    with RecordingWriter(tmp_path / "c.jsonl", fps=30.0, image_size=(640, 480)) as w:
+        w.write(0, 0.0, [h, hand(100, 240, 40)])
+    _, frames = read_recording(tmp_path / "c.jsonl")
+    assert [o.creeping for o in frames[0].hands] == [True, False]
+
+
 def test_never_overwrites_without_force(tmp_path):
     p = write_sample(tmp_path / "r.jsonl")
     before = p.read_bytes()

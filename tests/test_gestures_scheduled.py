@@ -361,3 +361,38 @@ def test_the_waits_for_a_lost_hand_last_as_long_at_any_frame_rate(fps):
         return [(400, 240, 32)] + ([(560, 200 + 360 * t, 45)] if t < 1.0 else [])
     delay = taken_over(run_timed(falling, 1.6, fps), 32, 1.0) - 1.0
     assert 0.1 <= delay <= 0.1 + 1.5 / fps + 1e-9
+
+
+class Creeping(FakeModels):
+    """The detector's squares say half the hand's size, and the landmark model reads at most 1.1x
+    the palm its square stands for: a still hand's landmarks creep up to its size run by run."""
+
+    def detect(self, rgb):
+        return [Square(r.x_center, r.y_center, 0.5 * r.width, 0.5 * r.height) for r in super().detect(rgb)]
+
+    def landmarks(self, rgb, roi, size):
+        h, nxt = super().landmarks(rgb, roi, size)
+        if h is None:
+            return h, nxt
+        pw = min(h.palm_width, 1.1 * roi.width * size[0] / 3.5)
+        x, y = h.palm_center_px
+        return hand(x, y, pw), Square(roi.x_center, roi.y_center, 3.5 * pw / 640, 3.5 * pw / 480)
+
+
+def test_landmarks_creeping_up_to_a_hands_size_are_re_run_and_flagged():
+    models = Creeping(lambda i: [(320, 240, 60)])
+    tr = ScheduledTracker(models=models)
+    out = []
+    for i in range(12):
+        models.frame = i
+        out.append(tr.observe_image(np.zeros((480, 640, 3), np.uint8), i / 30.0)[0])
+    assert out[0].palm_width < 0.8 * 60 and not out[0].settled  # a fresh reading that never held
+    flagged = [i for i, h in enumerate(out) if h.creeping]
+    assert flagged and flagged[0] == 1  # the next run grew, and grew again on its own square
+    assert all(abs(h.palm_width - 60) < 3 for h in out[flagged[-1] + 1:])  # within 5 % of its size
+    assert not any(h.creeping for h in out[flagged[-1] + 1:])
+    # a hand growing in the picture (a push, 5 % a frame) reads the same again: never flagged,
+    # one landmark run a frame more while it grows
+    out, calls = run(lambda i: [(320, 240, 50 * 1.05 ** max(0, i - 10))], 25)
+    assert not any(h.creeping for hs in out for h in hs)
+    assert abs(out[-1][0].palm_width - 50 * 1.05 ** 14) < 1
