@@ -82,7 +82,7 @@ RECENT = 5
 SWING_S = DEFAULT.hold_swing_s
 # a primary grown by over PROBE_GROWTH since its last run gets one more run on the square its new
 # landmarks give, in the same frame: a hand growing in the picture reads about the same again
-# (1.00-1.05 on tuning pushes), landmarks still creeping up to the hand's size from a small reading
+# (0.92-1.05 on tuning pushes), landmarks still creeping up to the hand's size from a small reading
 # grow again (1.04-1.15 a run: dim6_02, a still 63 px hand read at 46 px for a second that crept
 # to 62 px in 4 frames, a false push). Grown by over CREEP the re-run is taken, and the hand
 # reported `creeping`: the sizes read before it were small, no base for a push
