@@ -15,10 +15,11 @@ velocity field also where a free surface cuts the kernel off, and
     D rho_i / Dt = -rho_i tr(L_i M_i^-1) tr(M_i) / 3.
 Why: for a linear field the plain sum is about -rho_i tr(L_i) = -rho_i tr(grad v M_i); at a
 free surface M_i is not the identity, so a shear or a stretch that keeps the volume (a drop's
-l = 2 oscillation, the corners of a cube rounding) reads as a compression there. That spurious pressure, in phase with the surface's velocity,
-fed a drop's oscillation (amplitude x1.8 a period instead of Lamb's x0.82) and left a cube of
-water held as a rounded cube. The last factor, M's filled share, counts a true compression as the
-plain sum does: fully renormalised, water thrown against the world's hard bounds read 2.7 rho0.
+l = 2 oscillation, the corners of a cube rounding) reads as a compression there. That spurious
+pressure, in phase with the surface's velocity, fed a drop's oscillation (amplitude x1.8 a period
+instead of Lamb's x0.82) and left a cube of water held as a rounded cube. The last factor, M's
+filled share, counts a true compression as the plain sum does: fully renormalised, water thrown
+against the world's hard bounds read 2.7 rho0.
 Spray, a line or a sheet of particles (an eigenvalue of M below 0.25; 1 in the bulk, about 0.5
 on a flat surface) and particles within the walls' reach keep the plain sum. The last term is the
 density diffusion of Molteni & Colagrossi (2009, "A simple procedure to improve the pressure
