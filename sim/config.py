@@ -69,8 +69,9 @@ class PhysicsConfig:
     # this strength; sim/continuity.py) or "summation" (sum_j m W_ij each step, as DFSPH always)
     density: str = "continuity"
     density_diffusion: float = 0.1
-    # the continuity equation's velocity divergence: "renormalised" (exact for a linear velocity
-    # field where a free surface cuts the kernel off; sim/continuity.py) or "plain" (the SPH sum)
+    # the continuity equation's velocity divergence: "renormalised" (the velocity gradient exact for
+    # a linear field where a free surface cuts the kernel off; sim/continuity.py) or "plain" (the
+    # SPH sum)
     continuity_gradient: str = "renormalised"
     # DFSPH (sim/schemes/dfsph.py): the solves stop at a mean density error (fraction of rho0)
     # and a mean density change per step (dt |D rho / Dt| / rho0) below these, or at the cap

@@ -16,12 +16,16 @@ velocity field also where a free surface cuts the kernel off, and
 Why: for a linear field the plain sum is about -rho_i tr(L_i) = -rho_i tr(grad v M_i); at a
 free surface M_i is not the identity, so a shear or a stretch that keeps the volume (a drop's
 l = 2 oscillation, the corners of a cube rounding) reads as a compression there. That spurious
-pressure, in phase with the surface's velocity, fed a drop's oscillation (amplitude x1.8 a period
-instead of Lamb's x0.82) and left a cube of water held as a rounded cube. The last factor, M's
-filled share, counts a true compression as the plain sum does: fully renormalised, water thrown
-against the world's hard bounds read 2.7 rho0.
-Spray, a line or a sheet of particles (an eigenvalue of M below 0.25; 1 in the bulk, about 0.5
-on a flat surface) and particles within the walls' reach keep the plain sum. The last term is the
+pressure, in phase with the surface's velocity, fed a drop's oscillation: on a settled drop of
+R = 6 spacings the l = 2 amplitude grew x1.8 a period with the plain sum, x1.16 renormalised
+(Lamb's decay alone: x0.82), so it still grows, from what this does not address. A
+volume-keeping linear flow now changes no density. The last factor, M's filled share, counts an
+isotropic compression as the plain sum does (a squeeze along a flat surface's normal reads about
+0.83 of it here, 0.5 plain): fully renormalised, water thrown against the world's hard bounds read
+2.7 rho0. Spray, a line or a sheet of particles (an eigenvalue of M below 0.25; 1 in the bulk,
+0.5 on a flat surface, 0.29 at a lattice cube's corner) and particles within the walls' reach
+keep the plain sum. Caveat: the symmetric pressure force pairs with the plain sum to keep energy;
+at a free surface the renormalised rate breaks that pairing. The last term is the
 density diffusion of Molteni & Colagrossi (2009, "A simple procedure to improve the pressure
 evaluation in hydrodynamic context using the SPH", Comput. Phys. Commun. 180), applied to the
 density minus its hydrostatic part, rho^H_ji = (rho0 / c^2) g . (x_j - x_i), as Fourtakas et al.
@@ -96,11 +100,13 @@ class ContinuityDensity:
         ti.loop_config(serialize=P.serial_heavy)
         for i in range(n):
             P.grid.collect(i, P.x)
-            r = self.rho[i] + dt * self.rate(i)
+            r = 0.0
             if P.grid.nnbr[i] == 0:
                 # a lone particle (spray) is a droplet at rest: the rest density, or more where
                 # it is pressed into a wall, as the summed density would have it
                 r = ti.max(P.self_density + P.wall_density(P.x[i]), P.rho0)
+            else:
+                r = self.rho[i] + dt * self.rate(i)
             P.rho[i] = r
         ti.loop_config(serialize=P.serial_light)
         for i in range(n):
@@ -134,14 +140,22 @@ class ContinuityDensity:
 
     @ti.func
     def _renormalised(self, xi, ri, plain, grad_v, moment):
-        """-rho tr(L M^-1) tr(M) / 3 where M is well conditioned and no wall is in reach, else the
-        plain sum. M is symmetric (a radial kernel's gradient lies along d) but for rounding."""
+        """-rho tr(L M^-1) tr(M) / 3 where every eigenvalue of M exceeds MIN_EIGENVALUE and no
+        wall is in reach, else the plain sum."""
         div = plain
         free = True
         if ti.static(self.W.active):
-            free = self.W.gradient(xi).norm_sqr() == 0.0
-        if free:
-            ev, _ = ti.sym_eig(0.5 * (moment + moment.transpose()))
-            if ti.min(ev[0], ev[1], ev[2]) > MIN_EIGENVALUE:
-                div = -ri * (grad_v @ moment.inverse()).trace() * moment.trace() / 3.0
+            free = self.W.near(xi) == 0
+        if free and _all_eigenvalues_above(moment, MIN_EIGENVALUE):
+            div = -ri * (grad_v @ moment.inverse()).trace() * moment.trace() / 3.0
         return div
+
+
+@ti.func
+def _all_eigenvalues_above(m, lo: ti.f32) -> ti.i32:
+    """Whether sym(m) - lo I is positive definite (Sylvester: its leading minors are > 0): the
+    eigenvalue test without solving for them. m is symmetric (a radial kernel's gradient lies
+    along d) but for rounding."""
+    s = 0.5 * (m + m.transpose()) - lo * ti.math.mat3(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+    minor2 = s[0, 0] * s[1, 1] - s[0, 1] * s[1, 0]
+    return s[0, 0] > 0.0 and minor2 > 0.0 and s.determinant() > 0.0

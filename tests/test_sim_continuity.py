@@ -44,3 +44,45 @@ def test_a_uniform_compression_reads_the_same_in_both_forms():
     # rho div v = 3 rho0 in the bulk; at the surface the kernel's filled share of it, in both
     assert renormalised[r < 0.03] == pytest.approx(3 * RHO0 * 1e-4, rel=0.01)
     assert renormalised == pytest.approx(plain, rel=1e-3, abs=1e-4)
+
+
+def _change(scene: dict, strain: list[float]) -> np.ndarray:
+    """rho - rho0 after one step from rest density with v = diag(strain) (x - centre)."""
+    f = sim.build(scene)
+    x = f.state().positions
+    v = ((x - x.mean(axis=0)) * np.array(strain, np.float32)).astype(np.float32)
+    f.set_particles(x, v, np.full(len(x), RHO0, np.float32))
+    f.advance(1e-4)
+    return f.state().densities.astype(np.float64) - RHO0
+
+
+def _with_gradient(scene: dict, gradient: str) -> dict:
+    return {**scene, "physics": {**scene["physics"], "continuity_gradient": gradient}}
+
+
+def test_a_sheet_of_particles_keeps_the_plain_sum():
+    # one layer: M has an eigenvalue near 0 across it, so there is no gradient to renormalise
+    sheet = _drop("plain")
+    sheet["fluid"] = {"spacing": 0.01, "box": [{"min": [-0.05, -0.05, 0.0], "max": [0.05, 0.05, 0.01]}]}
+    strain = [-0.5, 1.0, -0.5]
+    plain = _change(_with_gradient(sheet, "plain"), strain)
+    assert np.abs(plain).max() > 0.005
+    assert _change(_with_gradient(sheet, "renormalised"), strain) == pytest.approx(plain, abs=1e-6)
+
+
+def test_particles_within_the_walls_reach_keep_the_plain_sum():
+    box = {"physics": {"stiffness": 100.0, "gravity": [0, 0, 0], "dt": 1e-4},
+           "fluid": {"spacing": 0.01, "box": [{"min": [-0.05, 0.0, -0.05], "max": [0.05, 0.08, 0.05]}]},
+           "container": {"type": "box", "position": [0, 0.1, 0], "size": [0.1, 0.2, 0.1]},
+           "world": {"min": [-0.2, 0, -0.2], "max": [0.2, 0.4, 0.2]}}
+    x = sim.build(box).state().positions
+    # within the kernel's reach (h = 2 spacings) of the floor or a side wall
+    walled = (x[:, 1] < 0.02) | (np.abs(x[:, 0]) > 0.03) | (np.abs(x[:, 2]) > 0.03)
+    strain = [-0.5, 1.0, -0.5]
+    plain = _change(_with_gradient(box, "plain"), strain)
+    renormalised = _change(_with_gradient(box, "renormalised"), strain)
+    assert walled.any() and (~walled).any()
+    assert renormalised[walled] == pytest.approx(plain[walled], abs=1e-6)
+    top = x[:, 1] > 0.065  # the free surface, clear of the walls: no compression there
+    assert np.abs(plain[top & ~walled]).max() > 0.005
+    assert np.abs(renormalised[top & ~walled]).max() < 1e-4
