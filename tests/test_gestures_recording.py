@@ -32,25 +32,17 @@ def test_round_trip(tmp_path):
     assert frames[0].hands[0].world is not None and frames[0].image is None
 
 
-def test_a_settled_detection_replays_as_settled(tmp_path):
-    # the push grows from a settled first size further than from a first guess: a replay must
-    # give the events the tracking gave
+# settled: the push grows from a settled first size further than from a first guess; creeping:
+# no size before a creeping reading is a base for a push. A replay must give the events the
+# tracking gave, so both flags are kept.
+@pytest.mark.parametrize("flag", ["settled", "creeping"])
+def test_a_hands_size_flags_replay_as_recorded(tmp_path, flag):
     h = hand(300, 240, 60)
-    h.settled = True
+    setattr(h, flag, True)
     with RecordingWriter(tmp_path / "s.jsonl", fps=30.0, image_size=(640, 480)) as w:
         w.write(0, 0.0, [h, hand(100, 240, 40)])
     _, frames = read_recording(tmp_path / "s.jsonl")
-    assert [o.settled for o in frames[0].hands] == [True, False]
-
-
-def test_a_creeping_reading_replays_as_creeping(tmp_path):
-    # no size before a creeping reading is a base for a push: a replay must know which it was
-    h = hand(300, 240, 60)
-    h.creeping = True
-    with RecordingWriter(tmp_path / "c.jsonl", fps=30.0, image_size=(640, 480)) as w:
-        w.write(0, 0.0, [h, hand(100, 240, 40)])
-    _, frames = read_recording(tmp_path / "c.jsonl")
-    assert [o.creeping for o in frames[0].hands] == [True, False]
+    assert [getattr(o, flag) for o in frames[0].hands] == [True, False]
 
 
 def test_never_overwrites_without_force(tmp_path):
