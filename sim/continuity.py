@@ -125,13 +125,13 @@ class ContinuityDensity:
             d = xi - P.x[j]
             gw = P.grad_w(d)
             div += P.mass * (vi - P.v[j]).dot(gw)
+            vol = P.mass / self.rho[j]  # V_j, shared by the renormalisation and the diffusion
             if ti.static(self.renormalised):
-                vol = P.mass / self.rho[j]
                 grad_v += vol * (P.v[j] - vi).outer_product(gw)
                 moment -= vol * d.outer_product(gw)
             if ti.static(self.delta_hc > 0.0):
                 drho = self.rho[j] - ri - self.hydro * P.gravity.dot(-d)
-                diff += 2.0 * drho * (-d).dot(gw) / (d.dot(d) + self.eps) * P.mass / self.rho[j]
+                diff += 2.0 * drho * (-d).dot(gw) / (d.dot(d) + self.eps) * vol
         if ti.static(self.renormalised):
             div = self._renormalised(xi, ri, div, grad_v, moment)
         if ti.static(self.W.active):  # G is 0 beyond the walls' reach
@@ -156,6 +156,6 @@ def _all_eigenvalues_above(m, lo: ti.f32) -> ti.i32:
     """Whether sym(m) - lo I is positive definite (Sylvester: its leading minors are > 0): the
     eigenvalue test without solving for them. m is symmetric (a radial kernel's gradient lies
     along d) but for rounding."""
-    s = 0.5 * (m + m.transpose()) - lo * ti.math.mat3(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+    s = 0.5 * (m + m.transpose()) - lo * ti.Matrix.identity(ti.f32, 3)
     minor2 = s[0, 0] * s[1, 1] - s[0, 1] * s[1, 0]
     return s[0, 0] > 0.0 and minor2 > 0.0 and s.determinant() > 0.0
