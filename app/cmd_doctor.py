@@ -147,15 +147,17 @@ def check_display(c: Checks) -> None:
 def check_model(c: Checks) -> None:
     t0 = time.perf_counter()
     try:
-        from gestures.tracker import HandTracker
+        from app.wiring import make_tracker
 
-        tr = HandTracker()
+        tr = make_tracker()  # the kiosk's own tracker (the scheduled one, else the landmarker)
+        api = tr.api
         tr.close()
     except Exception as e:  # noqa: BLE001
         c.add("hand model", False, f"{type(e).__name__}: {e}", "install mediapipe==0.10.21 --no-deps "
               "(scripts/setup.sh)")
         return
-    c.add("hand model", True, f"MediaPipe hand landmarker built in {(time.perf_counter() - t0):.2f} s")
+    what = "scheduled hand tracker" if api == "scheduled" else f"MediaPipe hand landmarker ({api})"
+    c.add("hand model", True, f"{what} built in {(time.perf_counter() - t0):.2f} s")
 
 
 def check_scenes(c: Checks) -> None:

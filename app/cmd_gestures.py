@@ -37,9 +37,10 @@ def register(sub) -> None:
                    help="with --report: seeds pooled in one table: tuning | heldout | a list like 1,2 "
                         "(overrides --seed)")
     p.add_argument("--clips", type=int, default=9, help="with --report: clips per set")
-    p.add_argument("--tracker", choices=("plain", "scheduled", "zoom"), default="plain",
-                   help="with --report: plain (the kiosk's landmarker at 640 wide, default), scheduled "
-                        "(one followed hand a frame, detection every third) or zoom (the small-hand finder)")
+    p.add_argument("--tracker", choices=("plain", "scheduled", "zoom"), default="scheduled",
+                   help="with --report: scheduled (the kiosk's: one followed hand a frame, one more model "
+                        "run every third, default), plain (MediaPipe's landmarker at 640 wide, "
+                        "num_hands=2) or zoom (the small-hand finder)")
     p.add_argument("--no-signers", action="store_true", help="with --report: leave out the signer negatives")
     p.add_argument("--details", action="store_true", help="with --report: list every clip that went wrong")
     p.add_argument("--labelled", action="store_true",
@@ -101,14 +102,15 @@ def _run(args) -> int:
 
 
 def _tracker(zoom: bool = False):
+    """The kiosk's tracker (app.wiring.make_tracker), or the experimental small-hand finder."""
+    if not zoom:
+        from app.wiring import make_tracker
+
+        return make_tracker()
     try:
-        from gestures.tracker import HandTracker
+        from gestures.zoom import ZoomTracker
 
-        if zoom:
-            from gestures.zoom import ZoomTracker
-
-            return ZoomTracker()
-        return HandTracker()
+        return ZoomTracker()
     except Exception as e:  # noqa: BLE001 - missing model or runtime: one line
         raise UserError(f"hand tracker unavailable: {e}") from None
 

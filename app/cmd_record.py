@@ -123,12 +123,9 @@ def _run(args) -> int:
         raise UserError(str(e)) from None
     tracker = vout = writer = None
     try:
-        try:
-            from gestures.tracker import HandTracker
+        from app.wiring import make_tracker
 
-            tracker = HandTracker()
-        except Exception as e:  # noqa: BLE001 - missing model or runtime: one line
-            raise UserError(f"hand tracker unavailable: {e}") from None
+        tracker = make_tracker()  # the kiosk's own, so a replay gives the events the kiosk saw
         writer = RecordingWriter(out, fps=src.fps, image_size=src.size, source=args.source, force=args.force,
                                  tracker=f"mediapipe {tracker.api}")
         vout = _VideoOut(video, src.fps, src.size) if video else None

@@ -51,8 +51,9 @@ class KioskConfig:
     hud: bool = True
     container_max_speed: float = 0.6  # m/s of simulated time
     container_max_accel: float = 3.0  # m/s^2: the walls ramp up instead of hammering the water
-    hands: int = 2  # hands the tracker looks for; 1 halves its cost (the palm detector then
-    #                 runs only while no hand is tracked) but follows the best-scored hand
+    hands: int = 2  # hands MediaPipe's landmarker looks for, where it is used (the fallback when
+    #                 the kiosk's scheduled tracker cannot be built; app/wiring.make_tracker): 1
+    #                 halves its cost but never looks for a second hand while one is tracked
 
 
 @dataclass

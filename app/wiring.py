@@ -151,9 +151,31 @@ def configure_camera(scene) -> None:
     configure_cameras(CameraSettings.from_dict(scene.data.get("gestures")))
 
 
-def make_tracker(hands: int = 2):
+def make_tracker(hands: int = 2, kind: str = "scheduled"):
+    """The kiosk's hand tracker (also `record`'s, `doctor`'s and `gestures SOURCE`'s).
+
+    "scheduled" (the default, gestures/scheduled.py): one followed hand every frame and one more
+    model run every third frame, the hands reported as it tracks them; it scores as well as or
+    better than MediaPipe's landmarker on the generated sets at 0.6-0.7x its CPU time (see
+    gestures/README.md). `hands` does not change it: it already costs about what the landmarker
+    with `num_hands=1` does, and still looks for a second hand (a visitor's while a bystander's is
+    followed). "plain": MediaPipe's landmarker with `num_hands=hands`; it is also the fallback
+    when the scheduled tracker's graphs cannot be built (a MediaPipe without the legacy runtime).
+    """
     from gestures.tracker import HandTracker
 
+    if kind not in ("scheduled", "plain"):
+        raise UserError(f"unknown tracker {kind!r}: scheduled or plain")
+    if kind == "scheduled":
+        try:
+            from gestures.scheduled import ScheduledTracker
+
+            tracker = ScheduledTracker()
+            log.info("hand tracker: scheduled (gestures/scheduled.py)")
+            return tracker
+        except Exception as e:  # noqa: BLE001 - fall back to the landmarker, said once
+            log.warning("scheduled hand tracker unavailable (%s: %s); using MediaPipe's landmarker",
+                        type(e).__name__, e)
     try:
         return HandTracker(num_hands=hands)
     except Exception as e:  # noqa: BLE001 - a missing model is bad set-up, said in one line

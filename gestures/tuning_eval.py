@@ -367,9 +367,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", default="tuning", help="tuning | heldout | comma-separated seeds")
     ap.add_argument("--clips", type=int, default=tuning.CLIPS_PER_SEED, help="clips per set and seed")
     ap.add_argument("--sets", default="near,far,dim")
-    ap.add_argument("--tracker", default="plain",
-                    help="plain | scheduled | zoom; a list (scheduled,plain) also tracks the others on "
-                         "the same frames, for their own report later")
+    ap.add_argument("--tracker", default="scheduled",
+                    help="scheduled (the kiosk's, default) | plain | zoom; a list (scheduled,plain) also "
+                         "tracks the others on the same frames, for their own report later")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--no-signers", action="store_true")
     ap.add_argument("--details", action="store_true", help="list every clip that went wrong")
