@@ -22,7 +22,7 @@ N2 = 2.0
 DEPTH = 0.35
 LENGTH = 5.0 * A
 TANK_H = 3.0 * A
-LEVELS = (8, 12, 20)  # particles across the column width
+LEVELS = (8, 12, 20, 30)  # particles across the column width
 STIFFNESS = 1000.0  # c = 31.6 m/s, the peer's WCSPH k = 1e6 (p = k (rho/rho0 - 1))
 XSPH = 0.1
 T_END = 3.6  # in units of sqrt(a / 2g); covers the table (to T = 3.33)
