@@ -32,8 +32,11 @@ Measured (validate, accurate form, continuity density, R = 6/8/10/14 spacings): 
 l = 2 frequency error 0.064/0.031/0.043/0.049 (0.074/0.049/0.070/0.042 with plain normals).
 What is left: the force is not the gradient of a surface energy; over a drop's five periods it
 does about a hundred times the mode's energy of work, and the mode grows (decay / Lamb -0.7 to
--1.3) instead of decaying. Tried and dropped: the jump as a pair
-pseudo-pressure pi = sigma kappa (+ m (pi_i / rho_i^2 + pi_j / rho_j^2) grad W): exact Laplace
+-1.3) instead of decaying: its normal force answers a tangential slide of the surface's particles
+(a change of packing, not of shape) and gives no tangential answer back, so its stiffness against
+the mode has a curl of 3-4 times the mode's stiffness (scripts/csf_stiffness.py), which a small
+lag of the tangential motion behind the normal one turns into work. Tried and dropped: the jump
+as a pair pseudo-pressure pi = sigma kappa (+ m (pi_i / rho_i^2 + pi_j / rho_j^2) grad W): exact Laplace
 pressure, but a gradient force is taken up by the pressure and does not restore a shape (a cube
 stays a cube); moving the force off the outer layer (a delta that is 0 there) kept it off the
 skin but left the outer layer, where the curvature is, without a force.
