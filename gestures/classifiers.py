@@ -57,6 +57,7 @@ class Sample:
     inside: bool = True  # the palm lies inside the image (its size is measured, not guessed)
     settled: bool = False  # a fresh detection's size re-measured until it held (HandObservation.settled)
     creep_pw: float = 0.0  # the raw palm width of a creeping reading (HandObservation.creeping; 0: none)
+    shape: float = 0.0  # the raw palm proportions (HandObservation.palm_shape; 0: not known)
 
     def point(self, name: str) -> tuple[float, float]:
         return (self.x, self.y) if name == "palm" else getattr(self, name)
@@ -242,7 +243,7 @@ class PushDetector:
             # landmarks catching up (a small first detection snapping to the hand's size in a
             # wave's swing, which came back over its start: near4_13 with the scheduled tracker)
             return False
-        base, base_pw = self._base()
+        base, base_pw = self._base(s)
         if base is None or not base.inside or base_pw <= 0 or s.pw / base_pw < cfg.push_min_growth:
             return False
         if math.hypot(s.x - base.x, s.y - base.y) > cfg.push_max_lateral * base_pw:
@@ -254,7 +255,7 @@ class PushDetector:
         self._slow_since = None
         return True
 
-    def _base(self) -> tuple[Sample, float]:
+    def _base(self, now: Sample | None = None) -> tuple[Sample, float]:
         """The smallest size of the window to grow from. The first landmarks of a fresh detection
         come out up to push_fresh_shrink small, so every sample of the settle window counts as the
         largest size seen there, or as the most the first size can stand for, whichever is less:
@@ -269,6 +270,8 @@ class PushDetector:
         for a second crept to its 62 px)."""
         best, best_pw = None, math.inf
         for p, w, smeared in self._samples:
+            if now is not None and not self._same_shape(p, now):
+                continue
             if p.t < w.end:
                 pw = min(w.seen, w.cap)
             elif smeared:
@@ -279,6 +282,12 @@ class PushDetector:
             if pw < best_pw:
                 best, best_pw = p, pw
         return best, best_pw
+
+    def _same_shape(self, p: Sample, now: Sample) -> bool:
+        """Whether p's palm proportions are within push_shape_tol of now's (either unknown: yes)."""
+        if p.shape <= 0.0 or now.shape <= 0.0:
+            return True
+        return abs(math.log(p.shape / now.shape)) <= self.cfg.push_shape_tol
 
     def _smeared(self, s: Sample, span: float = 0.1) -> bool:
         """Whether s was measured while the hand moved sideways faster than push_base_max_speed
@@ -424,7 +433,7 @@ class GestureClassifier:
         inside = bool(((palm >= m) & (palm <= 1.0 - m)).all())
         s = Sample(t, float(c[0]), float(c[1]), pw, hand.is_open,
                    wrist=(float(w[0]), float(w[1])), tips=(float(f[0]), float(f[1])), inside=inside,
-                   settled=hand.settled, creep_pw=pw_raw if hand.creeping else 0.0)
+                   settled=hand.settled, creep_pw=pw_raw if hand.creeping else 0.0, shape=hand.palm_shape)
         self.last = s
         out = []
         seen = [wd.update(s, fdt) for wd in self.waves]  # every detector sees every sample

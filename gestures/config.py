@@ -59,6 +59,12 @@ class GestureConfig:
     # push_base_max_speed (palm widths/s) or within push_smear_hold_s after it (smeared, small).
     push_base_max_speed: float = 3.0
     push_smear_hold_s: float = 0.1
+    # No push grows from a size whose palm proportions (HandObservation.palm_shape: wrist ->
+    # middle-finger base over the palm width, raw) differ from those of the sample it would fire
+    # on by more than this (|log ratio|): a hand coming closer keeps its proportions, landmarks
+    # read on a blurred hand do not (tuning pushes: a base within 0.12 found for every push on
+    # time; the false pushes from a dim hand's blurred sizes: 0.22-0.46).
+    push_shape_tol: float = 0.15
     push_rearm_rate: float = 0.25
     push_rearm_speed: float = 1.5
     push_rearm_s: float = 0.3

@@ -66,6 +66,11 @@ HOLD_S = DEFAULT.max_gap_s  # after an open primary is lost, no fist is promoted
 # background is plain, and lost in the swing away from it
 GHOST_STEPS = (0.75, 1.5, 2.25)
 GHOST_REACH = 2.5  # a hand within a palm width of the way it went, so far on, continues it
+# ... in its last square enlarged by this: a pushing dim hand lost in its blur for 7 frames, then
+# 17, was found in none of them in its last square, in every one in a square 1.3-2x as large
+# (held-out dim7_10); the push's palm-proportion test keeps the sizes it then reads of a blurred
+# hand from counting (GestureConfig.push_shape_tol)
+SEEK_SCALE = 1.3
 # the interaction's own wait: while the lost hand is looked for, another open hand takes the
 # primary place only if it continues the lost one (within reach, about its size) or scores this
 # much more (a signer's open hand promoted in a waving hand's blur held the place for 30 frames)
@@ -251,7 +256,8 @@ class ScheduledTracker:
     def __init__(self, extra_every: int = 3, detect_turns: int = 2, main_width: int = 640,
                  tile_frac: float = 0.5, min_detection: float = 0.5, min_presence: float = 0.5,
                  settle: int = 3, landmark_model: str = "full", skip_still: bool = True,
-                 refine_margin: float = REFINE_MARGIN, probe: bool = True, models=None) -> None:
+                 refine_margin: float = REFINE_MARGIN, probe: bool = True, seek_scale: float = SEEK_SCALE,
+                 models=None) -> None:
         self._models = models if models is not None else MediaPipeModels(min_detection, min_presence,
                                                                           landmark_model)
         self.api = "scheduled"
@@ -259,6 +265,7 @@ class ScheduledTracker:
         self.main_width, self.tile_frac, self.settle = main_width, tile_frac, settle
         self.skip_still, self.refine_margin = skip_still, refine_margin
         self.probe = probe  # the re-run of a grown primary (PROBE_GROWTH, CREEP)
+        self.seek_scale = seek_scale  # the lost hand's square scaled by this where it is looked for
         self._looks = 0
         self._primary: _Track | None = None
         self._secondary: list[_Track] = []
@@ -398,6 +405,7 @@ class ScheduledTracker:
         W, H = pic.size
         roi = copy.deepcopy(g.roi)
         roi.x_center, roi.y_center = g.roi.x_center + float(dx) / W, g.roi.y_center + float(dy) / H
+        roi.width, roi.height = g.roi.width * self.seek_scale, g.roi.height * self.seek_scale
         tr = _Track(roi)
         if self._refresh(pic, tr):
             if self._continues(tr.hand):

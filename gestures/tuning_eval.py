@@ -31,13 +31,15 @@ FPS = 30.0
 # plain: MediaPipe's landmarker on a 640-wide picture; scheduled: our own detection schedule
 # (gestures.scheduled) on the same picture; zoom: the plain one plus the small-hand finder
 # scheduled-lite: the same schedule with the lite landmark model
-TRACKERS = ("plain", "scheduled", "scheduled-lite", "zoom")
-# part of the cache key: a changed tracker tracks again
-VERSIONS = {"zoom": "4", "scheduled": "14", "scheduled-lite": "14"}
+# scheduled-v14: the schedule of version 14 (a lost hand looked for in its last square as it was)
+TRACKERS = ("plain", "scheduled", "scheduled-lite", "scheduled-v14", "zoom")
+# part of the cache key: a changed tracker tracks again (15: the lost hand's square 1.3x)
+VERSIONS = {"zoom": "4", "scheduled": "15", "scheduled-lite": "15"}
+TAGS = {"scheduled-v14": "scheduled14"}  # the cache tag it was tracked under
 
 
 def _tag(tracker_kind: str) -> str:
-    return f"{tracker_kind}{VERSIONS.get(tracker_kind, '')}"
+    return TAGS.get(tracker_kind, f"{tracker_kind}{VERSIONS.get(tracker_kind, '')}")
 
 
 @dataclass
@@ -88,11 +90,12 @@ def make_tracker(kind: str, num_hands: int):
 
     if kind == "plain":
         return ScaledTracker(HandTracker(num_hands=num_hands))
-    if kind in ("scheduled", "scheduled-lite"):
-        from gestures.scheduled import ScheduledTracker
+    if kind in ("scheduled", "scheduled-lite", "scheduled-v14"):
+        from gestures.scheduled import SEEK_SCALE, ScheduledTracker
 
         # it scales the picture for the detector itself
-        return ScheduledTracker(landmark_model="lite" if kind == "scheduled-lite" else "full")
+        return ScheduledTracker(landmark_model="lite" if kind == "scheduled-lite" else "full",
+                                seek_scale=1.0 if kind == "scheduled-v14" else SEEK_SCALE)
     from gestures.zoom import ZoomTracker
 
     return ZoomTracker(num_hands=num_hands)

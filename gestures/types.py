@@ -68,6 +68,16 @@ class HandObservation:
         a, b, c = p[WRIST], p[INDEX_MCP], p[PINKY_MCP]
         return float((np.linalg.norm(a - b) + np.linalg.norm(b - c) + np.linalg.norm(c - a)) / 3.0)
 
+    @property
+    def palm_shape(self) -> float:
+        """The palm's proportions: wrist -> middle-finger base over palm_width (0 for a point).
+
+        A hand that comes closer or turns in the image plane keeps it; landmarks read on a
+        blurred hand do not (dim tuning, a vertical wave: 1.08-1.14 sharp, 0.72-0.82 smeared)."""
+        pw = self.palm_width
+        p = self.pixels
+        return float(np.linalg.norm(p[MIDDLE_MCP] - p[WRIST]) / pw) if pw > 0 else 0.0
+
     def extended_fingers(self) -> int:
         """How many of the four long fingers are stretched out (tip far from the wrist).
 

@@ -372,3 +372,48 @@ def test_landmarks_creeping_up_to_a_still_hands_size_are_no_push():
         h.creeping = int(round(t * 30)) == 25
         return h
     assert names(trajectory(flagged, 2.5)) == ["push"]
+
+
+def squashed(h, ky: float):
+    """The hand's landmarks with their vertical offsets from the palm centre scaled by ky: the
+    misshapen palm a blurred hand's landmarks come out as (shorter palm, smaller width)."""
+    lm = h.landmarks.copy()
+    cy = h.palm_center[1]
+    lm[:, 1] = cy + (lm[:, 1] - cy) * ky
+    return type(h)(lm, h.world, h.image_size, h.handedness, h.score)
+
+
+def blurred_then_sharp(t):
+    # a still open hand of 80 px whose landmarks, blurred in a vertical swing, read misshapen
+    # and about 0.7x its size for 0.4 s, then sharp again
+    h = hand(320, 240, 80)
+    return squashed(h, 0.45) if 0.8 <= t < 1.2 else h
+
+
+def test_palm_shape_holds_for_scale_and_rotation_not_for_a_misshapen_palm():
+    a, b = hand(320, 240, 40), hand(200, 200, 90, angle_deg=30)
+    assert a.palm_shape == pytest.approx(b.palm_shape, rel=1e-6) and a.palm_shape > 0.5
+    c = squashed(a, 0.45)
+    assert c.palm_width < 0.8 * a.palm_width
+    assert abs(np.log(c.palm_shape / a.palm_shape)) > 0.2
+
+
+def test_a_blurred_hands_misshapen_sizes_are_no_base_for_a_push():
+    from dataclasses import replace
+
+    from gestures.config import DEFAULT
+
+    traj = trajectory(blurred_then_sharp, 2.5)
+    h, s = hand(320, 240, 80), squashed(hand(320, 240, 80), 0.45)
+    assert h.palm_width / s.palm_width > 1.35  # a push's growth, were the blurred size trusted
+    assert names(traj) == []
+    g = GestureClassifier(replace(DEFAULT, push_shape_tol=float("inf")))  # without the test
+    assert [e for t, hs in traj if hs for e in g.update(t, hs[0])] == ["push"]
+
+
+def test_a_push_of_a_hand_whose_palm_reads_misshapen_throughout_still_fires():
+    # proportions off (a tilted hand), but the same all along: a push
+    def fn(t):
+        return squashed(push_fn(1.0, 1.7, 0.8, 1.3)(t), 0.6)
+
+    assert names(trajectory(fn, 2.5)) == ["push"]

@@ -396,3 +396,32 @@ def test_landmarks_creeping_up_to_a_hands_size_are_re_run_and_flagged():
     out, calls = run(lambda i: [(320, 240, 50 * 1.05 ** max(0, i - 10))], 25)
     assert not any(h.creeping for hs in out for h in hs)
     assert abs(out[-1][0].palm_width - 50 * 1.05 ** 14) < 1
+
+
+class Tight(Hidden):
+    """... and the landmark model finds a hand only in a square at least 3.4 of its palm widths
+    wide: a hand that grew while it was lost no longer fits its last square."""
+
+    def landmarks(self, rgb, roi, size):
+        h, nxt = super().landmarks(rgb, roi, size)
+        if h is not None and roi.width * size[0] < 3.4 * h.palm_width:
+            return None, None
+        return h, nxt
+
+
+@pytest.mark.parametrize("scale, found", [(None, True), (1.0, False)])
+def test_a_pushing_hand_lost_in_its_blur_is_looked_for_in_a_larger_square(scale, found):
+    # a dim push (40 -> 64 px over frames 10-40): lost to both models in frames 20-26, missed by
+    # the detector until frame 40; found again, by the default, in its last square enlarged (the
+    # square as it was is too small for the hand it has grown to)
+    pw = lambda i: 40.0 * 1.6 ** float(np.clip((i - 10) / 30.0, 0.0, 1.0))  # noqa: E731
+    models = Tight(lambda i: [(320, 240, pw(i))], hidden=lambda i: 20 <= i < 40, lost=lambda i: 20 <= i < 27)
+    kw = {} if scale is None else {"seek_scale": scale}
+    tr = ScheduledTracker(models=models, **kw)
+    seen = []
+    for i in range(45):
+        models.frame = i
+        if tr.observe_image(np.zeros((480, 640, 3), np.uint8), i / 30.0):
+            seen.append(i)
+    assert all(i in seen for i in range(10, 20))
+    assert any(27 <= i < 33 for i in seen) == found
