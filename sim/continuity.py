@@ -50,8 +50,7 @@ import numpy as np
 import taichi as ti
 
 from sim.config import PhysicsConfig
-
-MIN_EIGENVALUE = 0.25  # of M_i: 1 in the bulk, about 0.5 on a flat free surface, 0 in a line of spray
+from sim.kernels import MIN_MOMENT_EIGENVALUE, all_eigenvalues_above
 
 
 @ti.data_oriented
@@ -143,22 +142,12 @@ class ContinuityDensity:
 
     @ti.func
     def _renormalised(self, xi, ri, plain, grad_v, moment):
-        """-rho tr(L M^-1) tr(M) / 3 where every eigenvalue of M exceeds MIN_EIGENVALUE and no
+        """-rho tr(L M^-1) tr(M) / 3 where every eigenvalue of M exceeds MIN_MOMENT_EIGENVALUE and no
         wall is in reach, else the plain sum."""
         div = plain
         free = True
         if ti.static(self.W.active):
             free = self.W.near(xi) == 0
-        if free and _all_eigenvalues_above(moment, MIN_EIGENVALUE):
+        if free and all_eigenvalues_above(moment, MIN_MOMENT_EIGENVALUE):
             div = -ri * (grad_v @ moment.inverse()).trace() * moment.trace() / 3.0
         return div
-
-
-@ti.func
-def _all_eigenvalues_above(m, lo: ti.f32) -> ti.i32:
-    """Whether sym(m) - lo I is positive definite (Sylvester: its leading minors are > 0): the
-    eigenvalue test without solving for them. m is symmetric (a radial kernel's gradient lies
-    along d) but for rounding."""
-    s = 0.5 * (m + m.transpose()) - lo * ti.Matrix.identity(ti.f32, 3)
-    minor2 = s[0, 0] * s[1, 1] - s[0, 1] * s[1, 0]
-    return s[0, 0] > 0.0 and minor2 > 0.0 and s.determinant() > 0.0

@@ -88,6 +88,20 @@ def visc_lap(r2: ti.f32, h: ti.f32, c: ti.f32) -> ti.f32:
 # --- numpy twins for set-up and tests -----------------------------------------------------------
 
 
+MIN_MOMENT_EIGENVALUE = 0.25  # of a kernel moment M_i: 1 in the bulk, about 0.5 on a flat free
+# surface, 0 in a line of spray; below it M_i is not inverted
+
+
+@ti.func
+def all_eigenvalues_above(m, lo: ti.f32) -> ti.i32:
+    """Whether sym(m) - lo I is positive definite (Sylvester: its leading minors are > 0): the
+    eigenvalue test without solving for them. A kernel moment sum_j V_j (x_j - x_i) grad W_ij^T
+    is symmetric for a radial kernel but for rounding."""
+    s = 0.5 * (m + m.transpose()) - lo * ti.Matrix.identity(ti.f32, 3)
+    minor2 = s[0, 0] * s[1, 1] - s[0, 1] * s[1, 0]
+    return s[0, 0] > 0.0 and minor2 > 0.0 and s.determinant() > 0.0
+
+
 def poly6_np(r: np.ndarray, h: float) -> np.ndarray:
     c = Coefficients(h).poly6
     return np.where(r < h, c * np.clip(h * h - r * r, 0.0, None) ** 3, 0.0)

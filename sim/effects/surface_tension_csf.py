@@ -48,10 +48,9 @@ import taichi as ti
 
 from sim.config import PhysicsConfig
 from sim.effects.rigid_correction import RigidCorrection
-from sim.kernels import Coefficients, poly6_grad
+from sim.kernels import MIN_MOMENT_EIGENVALUE, Coefficients, all_eigenvalues_above, poly6_grad
 
 vec3 = ti.math.vec3
-MIN_DETERMINANT = 0.05  # of M in _renormalised
 
 
 def capillary_limit(cfg: PhysicsConfig) -> float:
@@ -246,10 +245,12 @@ def _renormalised(g, m):
     kernel's deficit G_i dominates; what it gains is measured (the module's text). M is symmetric
     for the radial poly6 gradient, so M^-1 and M^-T agree. Where M is small the result is larger;
     it is smoothed as it is (scaled back to |g| the drop read 0.039 / 0.048 at R = 8 / 10, against
-    0.031 / 0.043). Spray, a line, a sheet and a lattice's corners (det M 0.03 there; 1.17 in a
-    resting lattice, 0.37 on its flat face, 0.11 on its edges) keep g."""
+    0.031 / 0.043). Where an eigenvalue of M is below MIN_MOMENT_EIGENVALUE (spray, a line, a
+    sheet, a lattice's corners), g is kept (the continuity density's test). A test of the
+    determinant alone (det M > 0.05) let M be inverted with one eigenvalue near 0; with it the
+    spinning, expanding drop of momentum_surface_tension blew up at R = 8 and 10."""
     out = g
-    if m.determinant() > MIN_DETERMINANT:
+    if all_eigenvalues_above(m, MIN_MOMENT_EIGENVALUE):
         out = m.inverse() @ g
     return out
 
