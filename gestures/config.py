@@ -62,9 +62,11 @@ class GestureConfig:
     # No push grows from a size whose palm proportions (HandObservation.palm_shape: wrist ->
     # middle-finger base over the palm width, raw) differ from those of the sample it would fire
     # on by more than this (|log ratio|): a hand coming closer keeps its proportions, landmarks
-    # read on a blurred hand do not (tuning pushes: a base within 0.12 found for every push on
-    # time; the false pushes from a dim hand's blurred sizes: 0.22-0.46).
-    push_shape_tol: float = 0.15
+    # read on a blurred hand do not (the false pushes from a dim hand's blurred sizes on the
+    # tuning seeds: 0.22-0.46). Not less: a real hand reaching towards the camera tilts its palm
+    # to face it (the shared real push clip: 1.33-1.49 -> 1.13-1.22, 0.22; at 0.15 or 0.2 its
+    # push came 0.56 s later).
+    push_shape_tol: float = 0.25
     push_rearm_rate: float = 0.25
     push_rearm_speed: float = 1.5
     push_rearm_s: float = 0.3

@@ -393,9 +393,11 @@ def blurred_then_sharp(t):
 def test_palm_shape_holds_for_scale_and_rotation_not_for_a_misshapen_palm():
     a, b = hand(320, 240, 40), hand(200, 200, 90, angle_deg=30)
     assert a.palm_shape == pytest.approx(b.palm_shape, rel=1e-6) and a.palm_shape > 0.5
+    from gestures.config import DEFAULT
+
     c = squashed(a, 0.45)
     assert c.palm_width < 0.8 * a.palm_width
-    assert abs(np.log(c.palm_shape / a.palm_shape)) > 0.2
+    assert abs(np.log(c.palm_shape / a.palm_shape)) > DEFAULT.push_shape_tol
 
 
 def test_a_blurred_hands_misshapen_sizes_are_no_base_for_a_push():
