@@ -28,8 +28,8 @@ not pairwise: its total and torque are removed in proportion to |D| (rigid corre
 and angular momentum are kept to round-off.
 
 Measured (validate, accurate form, continuity density, R = 6/8/10/14 spacings): p_in / (2 sigma
-/ R) = 1.025/1.004/0.988/0.986, the force balance across mid-planes 1.009/1.005/0.983/0.983; the
-l = 2 frequency error 0.064/0.031/0.043/0.049 (0.074/0.049/0.070/0.042 with plain normals).
+/ R) = 1.024/1.006/0.986/0.986, the force balance across mid-planes 1.009/1.006/0.983/0.983; the
+l = 2 frequency error 0.087/0.032/0.040/0.052 (0.074/0.049/0.070/0.042 with plain normals).
 What is left: the force is not the gradient of a surface energy; over a drop's five periods it
 does about a hundred times the mode's energy of work, and the mode grows (decay / Lamb -0.7 to
 -1.3) instead of decaying: its normal force answers a tangential slide of the surface's particles
@@ -245,10 +245,12 @@ def _renormalised(g, m):
     kernel's deficit G_i dominates; what it gains is measured (the module's text). M is symmetric
     for the radial poly6 gradient, so M^-1 and M^-T agree. Where M is small the result is larger;
     it is smoothed as it is (scaled back to |g| the drop read 0.039 / 0.048 at R = 8 / 10, against
-    0.031 / 0.043). Where an eigenvalue of M is below MIN_MOMENT_EIGENVALUE (spray, a line, a
-    sheet, a lattice's corners), g is kept (the continuity density's test). A test of the
-    determinant alone (det M > 0.05) let M be inverted with one eigenvalue near 0; with it the
-    spinning, expanding drop of momentum_surface_tension blew up at R = 8 and 10."""
+    0.031 / 0.043, both with the determinant test below). Where an eigenvalue of M is below
+    MIN_MOMENT_EIGENVALUE, g is kept (the continuity density's test): spray, a line, a sheet and a
+    lattice's corners (smallest eigenvalue 0.24; 1.06 in a resting lattice, 0.53 on its flat face,
+    0.31 on its edges). A test of the determinant alone (det M > 0.05) let M be inverted with one
+    eigenvalue near 0; with it the spinning, expanding drop of momentum_surface_tension blew up at
+    R = 8 and 10."""
     out = g
     if all_eigenvalues_above(m, MIN_MOMENT_EIGENVALUE):
         out = m.inverse() @ g
