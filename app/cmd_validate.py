@@ -118,9 +118,9 @@ def _run(args) -> int:
     jobs = _jobs(cases, stability, args.quick)
     peer_level = None
     if "dam_break" in cases and not args.no_peer:
-        from app.validation.dam_break import LEVELS
+        from app.validation.dam_break import LEVELS, PEER_LEVEL
 
-        peer_level = LEVELS[0] if args.quick else LEVELS[-1]
+        peer_level = LEVELS[0] if args.quick else PEER_LEVEL
     prog = Progress(len(jobs) + (1 if peer_level else 0))
     t0 = time.perf_counter()
     result = {"cases": [], "stability": [], "peer": None}

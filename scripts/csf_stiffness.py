@@ -86,8 +86,14 @@ def main(argv: list[str] | None = None) -> int:
                    help="a physics override, e.g. physics.surface_normal=plain (repeatable)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     args = p.parse_args(argv)
+    if args.level < 3:
+        p.error(f"--level must be at least 3 spacings, got {args.level}")
+    if not 0.0 < args.delta < 0.05:
+        p.error(f"--delta must be in (0, 0.05), got {args.delta}")
     for item in args.set:
-        key, _, value = item.partition("=")
+        key, eq, value = item.partition("=")
+        if not eq or not key:
+            p.error(f"--set takes physics.KEY=VALUE, got {item!r}")
         try:
             common.PHYSICS_OVERRIDES[key.removeprefix("physics.")] = json.loads(value)
         except json.JSONDecodeError:

@@ -85,11 +85,11 @@ def visc_lap(r2: ti.f32, h: ti.f32, c: ti.f32) -> ti.f32:
     return w
 
 
-# --- numpy twins for set-up and tests -----------------------------------------------------------
-
-
-MIN_MOMENT_EIGENVALUE = 0.25  # of a kernel moment M_i: 1 in the bulk, about 0.5 on a flat free
-# surface, 0 in a line of spray; below it M_i is not inverted
+# of a kernel moment M_i = sum_j V_j (x_j - x_i) grad W_ij^T, below which it is not inverted. Its
+# eigenvalues are about 1 in a resting lattice, 0.5 across a flat free surface and 0 across a line
+# of spray; with poly6's gradient (the csf normal): 1.06, face 0.53 / 0.84, edge 0.31-0.66,
+# corner 0.24-0.51 (so corners keep the plain sum, edges are inverted)
+MIN_MOMENT_EIGENVALUE = 0.25
 
 
 @ti.func
@@ -100,6 +100,9 @@ def all_eigenvalues_above(m, lo: ti.f32) -> ti.i32:
     s = 0.5 * (m + m.transpose()) - lo * ti.Matrix.identity(ti.f32, 3)
     minor2 = s[0, 0] * s[1, 1] - s[0, 1] * s[1, 0]
     return s[0, 0] > 0.0 and minor2 > 0.0 and s.determinant() > 0.0
+
+
+# --- numpy twins for set-up and tests -----------------------------------------------------------
 
 
 def poly6_np(r: np.ndarray, h: float) -> np.ndarray:

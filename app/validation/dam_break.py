@@ -23,6 +23,7 @@ DEPTH = 0.35
 LENGTH = 5.0 * A
 TANK_H = 3.0 * A
 LEVELS = (8, 12, 20, 30)  # particles across the column width
+PEER_LEVEL = 20  # the full run's SPlisHSPlasH comparison (the quick run's: LEVELS[0])
 STIFFNESS = 1000.0  # c = 31.6 m/s, the peer's WCSPH k = 1e6 (p = k (rho/rho0 - 1))
 XSPH = 0.1
 T_END = 3.6  # in units of sqrt(a / 2g); covers the table (to T = 3.33)
