@@ -158,6 +158,11 @@ def check_model(c: Checks) -> None:
         return
     what = "scheduled hand tracker" if api == "scheduled" else f"MediaPipe hand landmarker ({api})"
     c.add("hand model", True, f"{what} built in {(time.perf_counter() - t0):.2f} s")
+    # the kiosk still runs on the fallback, but slower (about 1.5x the CPU) and with fewer events
+    c.add("tracker", api == "scheduled", "the scheduled tracker" if api == "scheduled" else
+          "fell back to MediaPipe's landmarker: the scheduled tracker could not be built",
+          "reinstall mediapipe==0.10.21 --no-deps (scripts/setup.sh); the log of `run` says why",
+          essential=False)
 
 
 def check_scenes(c: Checks) -> None:

@@ -155,12 +155,13 @@ def make_tracker(hands: int = 2, kind: str = "scheduled"):
     """The kiosk's hand tracker (also `record`'s, `doctor`'s and `gestures SOURCE`'s).
 
     "scheduled" (the default, gestures/scheduled.py): one followed hand every frame and one more
-    model run every third frame, the hands reported as it tracks them; it scores as well as or
-    better than MediaPipe's landmarker on the generated sets at 0.6-0.7x its CPU time (see
-    gestures/README.md). `hands` does not change it: it already costs about what the landmarker
-    with `num_hands=1` does, and still looks for a second hand (a visitor's while a bystander's is
-    followed). "plain": MediaPipe's landmarker with `num_hands=hands`; it is also the fallback
-    when the scheduled tracker's graphs cannot be built (a MediaPipe without the legacy runtime).
+    model run every third frame, the hands reported as it tracks them; on the generated sets it
+    scores better than MediaPipe's landmarker on dim and far (near: one event behind on two of
+    three seed sets) at 0.6-0.7x its CPU time (see gestures/README.md). `hands` does not change
+    it: it already costs about what the landmarker with `num_hands=1` does, and still looks for a
+    second hand (a visitor's while a bystander's is followed). "plain": MediaPipe's landmarker
+    with `num_hands=hands`; it is also the fallback when the scheduled tracker's graphs cannot be
+    built (a MediaPipe without the legacy runtime).
     """
     from gestures.tracker import HandTracker
 

@@ -2,7 +2,7 @@
 
 Times HandTracker.observe per frame on real 640x480 clips of the shared media (one and two
 hands allowed) and the pure gesture layer (Interaction.update) per frame; `--scheduled` compares
-the kiosk's landmarker and the scheduled tracker's schedules on the same generated clips.
+MediaPipe's landmarker and the scheduled tracker's schedules on the same generated clips.
 """
 
 from __future__ import annotations
@@ -75,7 +75,7 @@ def bench_zoom(media, num_hands: int = 1, seed: int = 3, clips: int = 3) -> list
 
 # the scheduled tracker's schedules --scheduled can compare: the one before the still-hand skip
 # and the refine margin, the one before the creeping reading's re-run, and the default; "plain"
-# is the kiosk's landmarker (num_hands=2, the picture scaled to 640 wide), as the reports'
+# is MediaPipe's landmarker (num_hands=2, the picture scaled to 640 wide), as the reports'
 # --tracker plain
 SCHEDULES = {"v7": {"skip_still": False, "refine_margin": 0.0}, "v13": {"probe": False}, "now": {}}
 COMPARED = ("plain", "now")  # --scheduled's default

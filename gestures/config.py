@@ -64,8 +64,8 @@ class GestureConfig:
     # on by more than this (|log ratio|): a hand coming closer keeps its proportions, landmarks
     # read on a blurred hand do not (the false pushes from a dim hand's blurred sizes on the
     # tuning seeds: 0.22-0.46). Not less: a real hand reaching towards the camera tilts its palm
-    # to face it (the shared real push clip: 1.33-1.49 -> 1.13-1.22, 0.22; at 0.15 or 0.2 its
-    # push came 0.56 s later).
+    # to face it (the shared real push clip: its proportions went from 1.33-1.49 to 1.13-1.22 as
+    # it grew, and its push fires from a base 0.22 off; at 0.15 it came 0.56 s later).
     push_shape_tol: float = 0.25
     push_rearm_rate: float = 0.25
     push_rearm_speed: float = 1.5

@@ -84,7 +84,7 @@ def _save(path: Path, tr: Tracked, size: tuple[int, int]) -> None:
 
 
 def make_tracker(kind: str, num_hands: int):
-    """The tracker of a report: 'plain' (the kiosk's landmarker, pictures scaled to 640 wide) or
+    """The tracker of a report: 'plain' (MediaPipe's landmarker, pictures scaled to 640 wide) or
     'zoom' (the same plus the small-hand finder on the full picture)."""
     from gestures.tracker import HandTracker
 

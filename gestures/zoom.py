@@ -1,4 +1,4 @@
-"""Small hands across the hall: the kiosk's landmarker plus a zoomed second look.
+"""Small hands across the hall: MediaPipe's landmarker plus a zoomed second look.
 
 A visitor 1.5-2.5 m from a 640x480 camera shows a palm of 20-40 px; the palm detector sees the
 picture at 192x192, where that is 6-12 px, too small to find. So the camera captures at its

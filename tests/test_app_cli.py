@@ -114,9 +114,10 @@ def test_doctor_reports_every_check_as_json(tmp_path):
     d = json.loads(r.stdout)
     rows = {row["check"]: row for row in d["checks"]}
     for name in ("python", "taichi", "mediapipe", "backend", "gpu", "camera", "display", "hand model",
-                 "scenes", "recording", "output", "kiosk"):
+                 "tracker", "scenes", "recording", "output", "kiosk"):
         assert name in rows, name
     assert rows["backend"]["ok"] and rows["hand model"]["ok"] and rows["output"]["ok"]
+    assert rows["tracker"]["ok"]  # the scheduled tracker builds from the pinned wheel
     assert r.returncode == (0 if d["ok"] else 1)
     for row in d["checks"]:  # every failure comes with a hint
         assert row["ok"] or row["hint"], row

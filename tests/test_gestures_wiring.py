@@ -98,9 +98,13 @@ def test_doctor_names_the_tracker_it_built(monkeypatch):
     monkeypatch.setattr(wiring, "make_tracker", lambda *a, **kw: Named())
     c = Checks()
     cmd_doctor.check_model(c)
-    ((name, ok, detail),) = c.rows
+    (name, ok, detail), (name2, ok2, _) = c.rows
     assert name == "hand model" and ok and detail.startswith("scheduled hand tracker built in")
+    assert name2 == "tracker" and ok2
     Named.api = "tasks"
     c = Checks()
     cmd_doctor.check_model(c)
     assert c.rows[0][2].startswith("MediaPipe hand landmarker (tasks) built in")
+    # the fallback still runs the kiosk, so the model check passes, but the tracker row says so
+    assert c.rows[0][1] and c.rows[1][0] == "tracker" and not c.rows[1][1]
+    assert "fell back" in c.rows[1][2]
