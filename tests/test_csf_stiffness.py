@@ -15,7 +15,7 @@ def _script():
 
 
 def test_static_stiffness_of_the_l2_mode_gives_rayleighs_frequency():
-    # measured 1.105 at R = 6 (1.07 at 8). The settled Laplace pressure carries most of it (the
+    # measured 1.105 at R = 6 (1.08 at 8). The settled Laplace pressure carries most of it (the
     # surface force alone, pressure 0, gives K_ee about -4e-5 at R = 8), so it fails when the
     # settled pressure or the force's strength goes wrong
     r = _script().stiffness(6, 0.005, pressure=True)

@@ -31,8 +31,8 @@ Measured (validate, accurate form, continuity density, R = 6/8/10/14 spacings): 
 / R) = 1.024/1.006/0.986/0.986, the force balance across mid-planes 1.009/1.006/0.983/0.983; the
 l = 2 frequency error 0.087/0.032/0.040/0.052 (0.074/0.049/0.070/0.042 with plain normals).
 What is left: the force is not the gradient of a surface energy; over a drop's five periods it
-does about a hundred times the mode's energy of work, and the mode grows (decay / Lamb -0.7 to
--1.3) instead of decaying: its normal force answers a tangential slide of the surface's particles
+does about a hundred times the mode's energy of work, and the mode grows (decay / Lamb -0.4 to
+-1.4) instead of decaying: its normal force answers a tangential slide of the surface's particles
 (a change of packing, not of shape) and gives no tangential answer back, so its stiffness against
 the mode has a curl of 3-4 times the mode's stiffness (scripts/csf_stiffness.py), which a small
 lag of the tangential motion behind the normal one turns into work. Tried and dropped: the jump
