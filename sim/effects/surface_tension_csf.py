@@ -249,8 +249,10 @@ def _renormalised(g, m):
     MIN_MOMENT_EIGENVALUE, g is kept (the continuity density's test): spray, a line, a sheet and a
     lattice's corners (smallest eigenvalue 0.24; 1.06 in a resting lattice, 0.53 on its flat face,
     0.31 on its edges). A test of the determinant alone (det M > 0.05) let M be inverted with one
-    eigenvalue near 0; with it the spinning, expanding drop of momentum_surface_tension blew up at
-    R = 8 and 10."""
+    eigenvalue near 0. The spinning, expanding drop of momentum_surface_tension is at the edge of
+    stability either way: at R = 10 it blew up at 6 of 8 thresholds between 0.15 and 0.35 (not at
+    0.1 or 0.25) and with the determinant test; capping |M^-1 g| at 2 |g| let it run at all four
+    tried (not adopted: the other cases were not rerun with it)."""
     out = g
     if all_eigenvalues_above(m, MIN_MOMENT_EIGENVALUE):
         out = m.inverse() @ g
