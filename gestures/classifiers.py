@@ -255,7 +255,7 @@ class PushDetector:
         self._slow_since = None
         return True
 
-    def _base(self, now: Sample | None = None) -> tuple[Sample, float]:
+    def _base(self, now: Sample) -> tuple[Sample, float]:
         """The smallest size of the window to grow from. The first landmarks of a fresh detection
         come out up to push_fresh_shrink small, so every sample of the settle window counts as the
         largest size seen there, or as the most the first size can stand for, whichever is less:
@@ -267,10 +267,11 @@ class PushDetector:
         (dim tuning: a wave's fast swing, a swipe that stopped). No size counts as less than a
         creeping reading after it (HandObservation.creeping: the landmarks were still growing to
         the hand's size, so every size read before was small; dim6_02: a still hand read at 46 px
-        for a second crept to its 62 px)."""
+        for a second crept to its 62 px). Nor does a size whose palm proportions are off now's, the
+        sample the push would fire on (_same_shape)."""
         best, best_pw = None, math.inf
         for p, w, smeared in self._samples:
-            if now is not None and not self._same_shape(p, now):
+            if not self._same_shape(p, now):
                 continue
             if p.t < w.end:
                 pw = min(w.seen, w.cap)
