@@ -74,10 +74,11 @@ def bench_zoom(media, num_hands: int = 1, seed: int = 3, clips: int = 3) -> list
 
 
 # the scheduled tracker's schedules --scheduled can compare: the one before the still-hand skip
-# and the refine margin, the one before the creeping reading's re-run, and the default; "plain"
-# is MediaPipe's landmarker (num_hands=2, the picture scaled to 640 wide), as the reports'
-# --tracker plain
-SCHEDULES = {"v7": {"skip_still": False, "refine_margin": 0.0}, "v13": {"probe": False}, "now": {}}
+# and the refine margin, the one before the creeping reading's re-run, the one before the look
+# back for a hand just found, and the default; "plain" is MediaPipe's landmarker (num_hands=2,
+# the picture scaled to 640 wide), as the reports' --tracker plain
+SCHEDULES = {"v7": {"skip_still": False, "refine_margin": 0.0}, "v13": {"probe": False},
+             "v16": {"look_back": 0.0}, "now": {}}
 COMPARED = ("plain", "now")  # --scheduled's default
 
 

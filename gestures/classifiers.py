@@ -58,6 +58,8 @@ class Sample:
     settled: bool = False  # a fresh detection's size re-measured until it held (HandObservation.settled)
     creep_pw: float = 0.0  # the raw palm width of a creeping reading (HandObservation.creeping; 0: none)
     shape: float = 0.0  # the raw palm proportions (HandObservation.palm_shape; 0: not known)
+    before: tuple = ()  # the tracker's look-back readings (HandObservation.before)
+    looked_back: bool = False  # this sample is one of them (raw, read in a frame before the track)
 
     def point(self, name: str) -> tuple[float, float]:
         return (self.x, self.y) if name == "palm" else getattr(self, name)
@@ -219,6 +221,8 @@ class PushDetector:
                 w.end, w.cap = s.t + cfg.push_settle_s, max(w.cap, cap)
             else:
                 self._settle = _Settle(s.t + cfg.push_settle_s, cap)
+            if s.before and not self._samples:
+                self._look_back(s)
         fresh = s.t < self._settle.end
         if fresh:
             self._settle.seen = max(self._settle.seen, s.pw)
@@ -234,7 +238,7 @@ class PushDetector:
         if not self.armed:
             self._rearm(s)
             return False
-        if fresh or s.t - self._start < cfg.push_min_track_s or not s.open or not s.inside:
+        if not s.open or not s.inside:
             return False
         if s.creep_pw > 0.0:  # the landmarks are still growing to the hand's size: no push
             return False
@@ -244,6 +248,10 @@ class PushDetector:
             # wave's swing, which came back over its start: near4_13 with the scheduled tracker)
             return False
         base, base_pw = self._base(s)
+        young = fresh or s.t - self._start < cfg.push_min_track_s
+        if young and not (base is not None and base.looked_back):
+            # (growth from a reading of the frames before the track is no detection's size jump)
+            return False
         if base is None or not base.inside or base_pw <= 0 or s.pw / base_pw < cfg.push_min_growth:
             return False
         if math.hypot(s.x - base.x, s.y - base.y) > cfg.push_max_lateral * base_pw:
@@ -255,7 +263,7 @@ class PushDetector:
         self._slow_since = None
         return True
 
-    def _base(self, now: Sample) -> tuple[Sample, float]:
+    def _base(self, now: Sample) -> tuple[Sample | None, float]:
         """The smallest size of the window to grow from. The first landmarks of a fresh detection
         come out up to push_fresh_shrink small, so every sample of the settle window counts as the
         largest size seen there, or as the most the first size can stand for, whichever is less:
@@ -273,6 +281,8 @@ class PushDetector:
         for p, w, smeared in self._samples:
             if not self._same_shape(p, now):
                 continue
+            if p.looked_back and math.hypot(now.x - p.x, now.y - p.y) > self.cfg.push_max_lateral * p.pw:
+                continue  # (the hand rising into view: no base for a push made where it is now)
             if p.t < w.end:
                 pw = min(w.seen, w.cap)
             elif smeared:
@@ -283,6 +293,21 @@ class PushDetector:
             if pw < best_pw:
                 best, best_pw = p, pw
         return best, best_pw
+
+    def _look_back(self, s: Sample) -> None:
+        """The tracker's readings of the hand in the frames before it was found (HandObservation.
+        before) start its size history: each its own size (re-measured until two runs agreed), no
+        settle window, smeared if the hand moved faster than push_base_max_speed (in any
+        direction) to the next reading; the track counts as begun at the oldest."""
+        none = _Settle(-math.inf, math.inf)
+        seen = [Sample(t, x, y, pw, True, shape=shape, looked_back=True)
+                for t, pw, shape, x, y in s.before if t < s.t and pw > 0]
+        for p, q in zip(seen, seen[1:] + [s], strict=True):
+            # one moving fast (to the next reading) is smeared: a hand rising into view reads small
+            fast = math.hypot(q.x - p.x, q.y - p.y) > self.cfg.push_base_max_speed * p.pw * (q.t - p.t)
+            self._samples.append((p, none, fast))
+        if self._samples:
+            self._start = min(self._start, self._samples[0][0].t)
 
     def _same_shape(self, p: Sample, now: Sample) -> bool:
         """Whether p's palm proportions are within push_shape_tol of now's (either unknown: yes)."""
@@ -434,7 +459,8 @@ class GestureClassifier:
         inside = bool(((palm >= m) & (palm <= 1.0 - m)).all())
         s = Sample(t, float(c[0]), float(c[1]), pw, hand.is_open,
                    wrist=(float(w[0]), float(w[1])), tips=(float(f[0]), float(f[1])), inside=inside,
-                   settled=hand.settled, creep_pw=pw_raw if hand.creeping else 0.0, shape=hand.palm_shape)
+                   settled=hand.settled, creep_pw=pw_raw if hand.creeping else 0.0, shape=hand.palm_shape,
+                   before=hand.before)
         self.last = s
         out = []
         seen = [wd.update(s, fdt) for wd in self.waves]  # every detector sees every sample

@@ -4,7 +4,9 @@ Header: {"format": "waterdrop-landmarks", "version": 1, "fps": 30.0, "source": "
          "image_size": [640, 480], ...extra keys allowed}
 Frame:  {"frame": 0, "t": 0.0, "hands": [{"handedness": "Right", "score": 0.98,
          "landmarks": [[x, y, z] * 21], "world": [[x, y, z] * 21]}]}
-landmarks are MediaPipe's normalised image coordinates of the unmirrored image, world in metres.
+landmarks are MediaPipe's normalised image coordinates of the unmirrored image, world in metres;
+optional per hand: "settled", "creeping" (true) and "before" (rows [t, palm width px, palm shape,
+palm centre x px, y px]: the hand read in earlier frames when it was first found).
 Files are written to a temporary name next to the target and renamed when complete, so a reader
 never sees half a file; an existing file is replaced only with force=True. Numpy/stdlib only.
 """
@@ -145,8 +147,22 @@ def parse_frame(line: str, lineno: int, image_size: tuple[int, int], name: str =
         if not isinstance(score, int | float):
             raise RecordingError(f"{where}: hands[{k}].score must be a number")
         obs.append(HandObservation(lm, w, image_size, str(h.get("handedness", "Unknown")), float(score),
-                                   settled=h.get("settled") is True, creeping=h.get("creeping") is True))
+                                   settled=h.get("settled") is True, creeping=h.get("creeping") is True,
+                                   before=_before(h.get("before", []), where, k)))
     return Frame(index=idx, t=float(t), image=None, hands=obs)
+
+
+def _before(v, where: str, k: int) -> tuple[tuple[float, ...], ...]:
+    """A hand's look-back readings: rows of five finite numbers (t, width, shape, x, y)."""
+    try:
+        if not isinstance(v, list):
+            raise TypeError
+        a = np.asarray(v, dtype=np.float64).reshape(-1, 5) if v else np.zeros((0, 5))
+    except (TypeError, ValueError):
+        raise RecordingError(f"{where}: hands[{k}].before must be rows of 5 numbers") from None
+    if not np.isfinite(a).all():
+        raise RecordingError(f"{where}: hands[{k}].before must be finite numbers")
+    return tuple(tuple(float(x) for x in row) for row in a)
 
 
 def iter_recording(path: str | os.PathLike) -> tuple[dict, Iterator[Frame]]:

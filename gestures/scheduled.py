@@ -24,7 +24,9 @@ HandLandmarkCpu subgraphs, full models) and the schedule is ours:
 - while the primary is a fist (it cannot gesture) the detector runs instead of its landmarks
   on alternate frames;
 - a primary that grew since its last run is run again on its new square in the same frame: a
-  reading that grows again is landmarks creeping up to the hand's size, flagged `creeping`.
+  reading that grows again is landmarks creeping up to the hand's size, flagged `creeping`;
+- an open hand just found that could be followed is looked for in the frames before (the last
+  few pictures are kept): its readings there go out with it (`before`), for the push to grow from.
 
 So a frame costs one landmark model, plus one more model run every `extra_every` frames; and a
 hand coming in while others are tracked is found within `2 * extra_every` frames. A secondary
@@ -37,6 +39,7 @@ from __future__ import annotations
 
 import copy
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -105,6 +108,21 @@ SWING_S = DEFAULT.hold_swing_s
 # reported `creeping`: the sizes read before it were small, no base for a push
 PROBE_GROWTH = 1.04
 CREEP = 1.06
+# an open hand first found that may take the primary place is looked for in the frames before
+# (every LOOK_STEP-th, up to LOOK_BACK_S back, the last PAST frames kept), on the square its own
+# landmarks give (SEEK_SCALE larger), each older frame on the square of the one after it: the palm
+# detector finds a dim or half-hidden hand late (a still 72 px dim palm given squares too small
+# for it for 0.9 s, a dark picture's 46 px palm missed for 0.87 s, a visitor's rising hand taken
+# for the signer's beside it), so an early push was first seen mid-push and grew from a size
+# already grown. A reading counts once two runs on its square agree within LOOK_AGREE (up to
+# LOOK_RUNS runs), it is open, of about the same palm proportions (push_shape_tol) and within
+# LOOK_REACH palm widths of the reading after it; the first that is not ends the look.
+LOOK_STEP = 3
+LOOK_BACK_S = 0.5
+PAST = 20
+LOOK_AGREE = 0.08
+LOOK_RUNS = 3
+LOOK_REACH = 2.0
 
 _DETECT = """
 input_stream: "image"
@@ -203,6 +221,15 @@ def _inside(roi, hand: HandObservation) -> bool:
     return abs(x - roi.x_center) < 0.5 * roi.width and abs(y - roi.y_center) < 0.5 * roi.height
 
 
+def _alike(a: HandObservation, b: HandObservation) -> bool:
+    """Readings one look-back step apart of one hand: palm proportions within push_shape_tol,
+    palm centres within LOOK_REACH palm widths."""
+    if a.palm_shape <= 0 or b.palm_shape <= 0:
+        return False
+    near = np.linalg.norm(a.palm_center_px - b.palm_center_px) <= LOOK_REACH * b.palm_width
+    return near and abs(math.log(a.palm_shape / b.palm_shape)) <= DEFAULT.push_shape_tol
+
+
 def _overlap(a, b) -> bool:
     """Two squares on the same hand (centres within half a side)."""
     return abs(a.x_center - b.x_center) < 0.5 * b.width and abs(a.y_center - b.y_center) < 0.5 * b.height
@@ -270,7 +297,7 @@ class ScheduledTracker:
                  tile_frac: float = 0.5, min_detection: float = 0.5, min_presence: float = 0.5,
                  settle: int = 3, landmark_model: str = "full", skip_still: bool = True,
                  refine_margin: float = REFINE_MARGIN, probe: bool = True, seek_scale: float = SEEK_SCALE,
-                 retry_scale: float = RETRY_SCALE, models=None) -> None:
+                 retry_scale: float = RETRY_SCALE, look_back: float = LOOK_BACK_S, models=None) -> None:
         self._models = models if models is not None else MediaPipeModels(min_detection, min_presence,
                                                                           landmark_model)
         self.api = "scheduled"
@@ -281,6 +308,9 @@ class ScheduledTracker:
         self.seek_scale = seek_scale  # the lost hand's square scaled by this where it is looked for
         # a detection's square that gave no hand is tried again this much larger (<= 1: not)
         self.retry_scale = retry_scale
+        self.look_back = look_back  # seconds a new hand is looked for in the frames before (0: not)
+        self._past: deque[tuple[float, _Picture]] = deque(maxlen=PAST)
+        self._shown: deque[tuple[float, list[HandObservation]]] = deque(maxlen=PAST)  # what was reported
         self._looks = 0
         self._primary: _Track | None = None
         self._secondary: list[_Track] = []
@@ -311,6 +341,7 @@ class ScheduledTracker:
             pic.small = pic.full
         self._n += 1
         self._stamp(t)
+        self._past.append((self._t, pic))
         self.stats["frames"] += 1
         out: list[HandObservation] = []
         p = self._primary
@@ -332,9 +363,10 @@ class ScheduledTracker:
         elif self._due(0) and not self._skips(self._primary, ahead=1):
             # (a still primary's next frame is skipped: the turn waits for it, one model run a frame)
             out = self._extra(pic)
-        if self._primary is None:
-            return []
-        return self._arbitrate([self._primary.hand] + [h for h in out if h is not self._primary.hand])
+        shown = [] if self._primary is None else self._arbitrate(
+            [self._primary.hand] + [h for h in out if h is not self._primary.hand])
+        self._shown.append((self._t, shown))
+        return shown
 
     def _stamp(self, t: float) -> None:
         """The frame's time stamp, forced to increase, and the frame period so far."""
@@ -456,6 +488,8 @@ class ScheduledTracker:
             hand, roi = self._retry(pic, tr.roi)
         if fresh:
             hand, roi = self._settle(pic, hand, roi)
+            if hand is not None and tr.detected and self._may_lead(tr, hand):
+                hand.before = self._look_back(hand, roi)
         elif probe and hand is not None and hand.palm_width > PROBE_GROWTH * tr.hand.palm_width:
             again, roi2 = self._landmarks(pic, roi)
             if again is not None and again.palm_width > CREEP * hand.palm_width:
@@ -507,6 +541,51 @@ class ScheduledTracker:
                 hand.settled = True  # its size is no first guess: the push may grow from it
                 break
         return hand, roi
+
+    def _may_lead(self, tr: _Track, hand: HandObservation) -> bool:
+        """Whether a hand just found is open and could be followed (the primary, or stronger),
+        and new: no hand was reported within a palm width of it in the last reacquire_gap_s
+        (the gesture layer keeps the history of a hand lost that briefly: a look back would
+        only repeat it; 113 of 176 looks on the dim tuning clips were such)."""
+        p = self._primary
+        if self.look_back <= 0 or not hand.is_open:
+            return False
+        for t, hands in self._shown:
+            if not longer(self._t - t, DEFAULT.reacquire_gap_s, self._period.dt) and any(
+                    np.linalg.norm(h.palm_center_px - hand.palm_center_px) < hand.palm_width for h in hands):
+                return False
+        return p is None or p is tr or p.hand is None or score(hand) > score(p.hand)
+
+    def _look_back(self, hand: HandObservation, roi) -> tuple:
+        """The hand read in the frames before this one (see LOOK_STEP), oldest first."""
+        out = []
+        past = list(self._past)[-2::-1]  # the frames before this one, the latest first
+        for t, pic in past[LOOK_STEP - 1::LOOK_STEP]:
+            if longer(self._t - t, self.look_back, self._period.dt):
+                break
+            sq = copy.deepcopy(roi)
+            sq.width, sq.height = roi.width * self.seek_scale, roi.height * self.seek_scale
+            found, roi = self._agreed(pic, sq)
+            if found is None or not found.is_open or not _alike(found, hand):
+                break
+            out.append((t, found.palm_width, found.palm_shape, *map(float, found.palm_center_px)))
+            hand = found
+        return tuple(reversed(out))
+
+    def _agreed(self, pic: _Picture, roi):
+        """(hand, next square) once two runs of the landmark model, each on the square the one
+        before gave, agree on its size within LOOK_AGREE (at most LOOK_RUNS runs); else (None, None)."""
+        hand, roi = self._landmarks(pic, roi)
+        for _ in range(LOOK_RUNS - 1):
+            if hand is None:
+                break
+            again, nxt = self._landmarks(pic, roi)
+            if again is None:
+                break
+            if abs(again.palm_width / hand.palm_width - 1.0) < LOOK_AGREE:
+                return again, nxt
+            hand, roi = again, nxt
+        return None, None
 
     def _extra(self, pic: _Picture) -> list[HandObservation]:
         """One more model run: the palm detector, or (on alternate turns) one secondary."""

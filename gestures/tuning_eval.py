@@ -33,11 +33,14 @@ FPS = 30.0
 # scheduled-lite: the same schedule with the lite landmark model
 # scheduled-v14: the schedule of version 14 (a lost hand looked for in its last square as it was)
 # scheduled-v15: that of version 15 (no second try on a detection's square enlarged)
-TRACKERS = ("plain", "scheduled", "scheduled-lite", "scheduled-v14", "scheduled-v15", "zoom")
+# scheduled-v16: that of version 16 (no look back for a hand just found)
+TRACKERS = ("plain", "scheduled", "scheduled-lite", "scheduled-v14", "scheduled-v15", "scheduled-v16", "zoom")
 # part of the cache key: a changed tracker tracks again (15: the lost hand's square 1.3x; 16: a
-# detection's square that gave no hand tried again 1.7x as large, for a hand it was too small for)
-VERSIONS = {"zoom": "4", "scheduled": "16", "scheduled-lite": "16"}
-TAGS = {"scheduled-v14": "scheduled14", "scheduled-v15": "scheduled15"}  # the cache tags of their runs
+# detection's square that gave no hand tried again 1.7x as large, for a hand it was too small for;
+# 21: a hand just found looked for in the frames before; 17-20 were tries, their tags taken)
+VERSIONS = {"zoom": "4", "scheduled": "21", "scheduled-lite": "21"}
+TAGS = {"scheduled-v14": "scheduled14", "scheduled-v15": "scheduled15",  # the cache tags of their runs
+        "scheduled-v16": "scheduled16"}
 
 
 def _tag(tracker_kind: str) -> str:
@@ -92,14 +95,15 @@ def make_tracker(kind: str, num_hands: int):
 
     if kind == "plain":
         return ScaledTracker(HandTracker(num_hands=num_hands))
-    if kind in ("scheduled", "scheduled-lite", "scheduled-v14", "scheduled-v15"):
-        from gestures.scheduled import RETRY_SCALE, SEEK_SCALE, ScheduledTracker
+    if kind.startswith("scheduled"):
+        from gestures.scheduled import LOOK_BACK_S, RETRY_SCALE, SEEK_SCALE, ScheduledTracker
 
         # it scales the picture for the detector itself
         old = kind in ("scheduled-v14", "scheduled-v15")
         return ScheduledTracker(landmark_model="lite" if kind == "scheduled-lite" else "full",
                                 seek_scale=1.0 if kind == "scheduled-v14" else SEEK_SCALE,
-                                retry_scale=1.0 if old else RETRY_SCALE)
+                                retry_scale=1.0 if old else RETRY_SCALE,
+                                look_back=0.0 if old or kind == "scheduled-v16" else LOOK_BACK_S)
     from gestures.zoom import ZoomTracker
 
     return ZoomTracker(num_hands=num_hands)

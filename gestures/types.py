@@ -25,7 +25,9 @@ class HandObservation:
     size held (so not a first guess up to 25 % small). creeping: the tracker ran the landmark
     model again on the square these landmarks give, in the same frame, and the hand came out larger
     again: its landmarks were still growing to the hand's size from a small reading (these are the
-    re-run's), so the sizes read before were small too.
+    re-run's), so the sizes read before were small too. before: the same hand read in earlier
+    frames, which the tracker looked back into when it first found it: (t, palm width px, palm
+    shape, palm centre x px, y px) per frame, oldest first (empty: none).
     """
 
     landmarks: np.ndarray
@@ -35,6 +37,7 @@ class HandObservation:
     score: float = 1.0
     settled: bool = False
     creeping: bool = False
+    before: tuple[tuple[float, float, float, float, float], ...] = ()
 
     def __post_init__(self) -> None:
         self.landmarks = np.asarray(self.landmarks, dtype=np.float64).reshape(21, 3)
@@ -114,6 +117,8 @@ class HandObservation:
             d["settled"] = True
         if self.creeping:
             d["creeping"] = True
+        if self.before:
+            d["before"] = [[float(b[0])] + [round(float(v), 4) for v in b[1:]] for b in self.before]
         return d
 
     @classmethod
@@ -126,6 +131,7 @@ class HandObservation:
             score=float(d.get("score", 1.0)),
             settled=bool(d.get("settled", False)),
             creeping=bool(d.get("creeping", False)),
+            before=tuple(tuple(float(v) for v in b) for b in d.get("before") or ()),
         )
 
 

@@ -282,6 +282,50 @@ def test_push_found_halfway_grows_from_a_settled_first_size():
     assert names(trajectory(_settled(push, 0.6, False), 2.5)) == []
 
 
+def _looked_back(fn, appear: float, step: float = 0.1, back: float = 0.5, shown=None):
+    """The hand from `appear` on, found there as a first guess 25 % small; that first sighting
+    carries the tracker's readings of it in the frames before (every `step` s, `back` s;
+    `shown(t)`: the reading's hand at t, default fn's)."""
+    shown = shown or fn
+
+    def f(t):
+        if t < appear:
+            return None
+        k = int(round((t - appear) * 30))
+        h = fn(t)
+        if k > 0:
+            return h
+        h = hand(*h.palm_center_px, 0.75 * h.palm_width)
+        ts = [appear - step * j for j in range(int(round(back / step)), 0, -1)]
+        h.before = tuple((u, shown(u).palm_width, shown(u).palm_shape, *map(float, shown(u).palm_center_px))
+                         for u in ts)
+        return h
+    return f
+
+
+def test_a_push_found_late_grows_from_the_sizes_read_in_the_frames_before():
+    # found at 1.0 s, 1.5x into a 1.0 -> 2.0 push (0.6-1.1 s): from the first guess's cap the
+    # 1.33x left is short of a sure push... it fires on the readings of the frames before
+    push = push_fn(1.0, 2.0, 0.6, 1.1, pw=50)
+    assert names(trajectory(_looked_back(push, 1.0), 2.5)) == ["push"]
+    assert names(trajectory(_fresh(push, 1.0), 2.5)) == []
+
+
+def test_readings_of_the_frames_before_of_a_still_hand_are_no_push():
+    # a still hand found late (first guesses 25 % small, then its size): the readings before
+    # were its size, so the fresh detection's jump is no growth
+    still = push_fn(1.0, 1.0, 0.0, 1.0, pw=60)
+    assert names(trajectory(_looked_back(still, 0.8), 2.5)) == []
+
+
+def test_readings_of_a_hand_rising_into_view_are_no_base_where_it_stops():
+    # the hand rose from 3 palm widths below, read 0.7x its size while it rose (a slanted view),
+    # and stays where it was found: no push from sizes read where it is no more
+    rise = lambda t: hand(320, 240 + max(0.0, 180 * (0.8 - t)), 60 * (0.7 if t < 0.8 else 1.0))  # noqa: E731
+    still = push_fn(1.0, 1.0, 0.0, 1.0, pw=60)
+    assert names(trajectory(_looked_back(still, 0.8, shown=rise), 2.5)) == []
+
+
 def test_a_settled_first_size_that_holds_is_not_a_push():
     for appear in (0.3, 0.5):
         assert names(trajectory(_settled(push_fn(1.0, 1.0, 0.0, 1.0), appear, True), 2.5)) == []

@@ -45,6 +45,22 @@ def test_a_hands_size_flags_replay_as_recorded(tmp_path, flag):
     assert [getattr(o, flag) for o in frames[0].hands] == [True, False]
 
 
+def test_a_hands_look_back_readings_replay_as_recorded(tmp_path):
+    # the push grows from the tracker's readings of the frames before a hand was found
+    h = hand(300, 240, 60)
+    h.before = ((0.1, 40.0, 1.1, 301.0, 241.0), (0.2, 50.0, 1.12, 300.5, 240.0))
+    with RecordingWriter(tmp_path / "b.jsonl", fps=30.0, image_size=(640, 480)) as w:
+        w.write(0, 0.3, [h, hand(100, 240, 40)])
+    _, frames = read_recording(tmp_path / "b.jsonl")
+    assert [o.before for o in frames[0].hands] == [h.before, ()]
+    line = json.loads(lines_of(tmp_path / "b.jsonl")[1])
+    line["hands"][0]["before"] = [[0.1, 40.0, 1.1]]
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text(lines_of(tmp_path / "b.jsonl")[0] + json.dumps(line) + "\n")
+    with pytest.raises(RecordingError, match=r"line 2: hands\[0\].before must be rows of 5 numbers"):
+        read_recording(bad)
+
+
 def test_never_overwrites_without_force(tmp_path):
     p = write_sample(tmp_path / "r.jsonl")
     before = p.read_bytes()

@@ -21,27 +21,36 @@ class Square:  # the fields of MediaPipe's NormalizedRect that the tracker reads
 
 class FakeModels:
     """A scene of hands (cx, cy, pw in pixels of a 640x480 picture) per frame; the detector
-    finds every hand, the landmark model the hand whose palm lies in the square it is given."""
+    finds every hand (but one marked hidden from it), the landmark model the hand whose palm lies
+    in the square it is given. The picture's grey level tells which frame it is (`run`): the
+    tracker may look into frames before the current one."""
 
     def __init__(self, scene):
         self.scene, self.frame = scene, 0
+        self.stamped = True  # the picture's grey level is its frame (else self.frame is shown)
         self.calls: list[tuple[int, str]] = []
 
-    def _hands(self, size):
+    def shown(self, rgb) -> int:
+        """The frame whose picture this is."""
+        return self.frame - (self.frame - int(rgb[0, 0, 0])) % 250 if self.stamped else self.frame
+
+    def _hands(self, size, rgb, detector=False):
         W, H = size
         k = W / 640.0
-        # (cx, cy, pw) or (cx, cy, pw, open_)
+        shown = self.shown(rgb)
+        # (cx, cy, pw), (cx, cy, pw, open_) or (cx, cy, pw, open_, hidden from the detector)
         return [(h[0] * k / W, h[1] * k / H, h[2] * k, h[3] if len(h) > 3 else True)
-                for h in self.scene(self.frame)]
+                for h in self.scene(shown) if not (detector and len(h) > 4 and h[4])]
 
     def detect(self, rgb):
         self.calls.append((self.frame, "detect"))
         size = (rgb.shape[1], rgb.shape[0])
-        return [Square(x, y, 3.5 * pw / size[0], 3.5 * pw / size[1]) for x, y, pw, _ in self._hands(size)]
+        return [Square(x, y, 3.5 * pw / size[0], 3.5 * pw / size[1])
+                for x, y, pw, _ in self._hands(size, rgb, detector=True)]
 
     def landmarks(self, rgb, roi, size):
         self.calls.append((self.frame, "landmarks"))
-        for x, y, pw, open_ in self._hands(size):
+        for x, y, pw, open_ in self._hands(size, rgb):
             if abs(x - roi.x_center) < 0.5 * roi.width and abs(y - roi.y_center) < 0.5 * roi.height:
                 h = hand(x * 640, y * 480, pw, open_=open_)
                 return h, Square(x, y, 3.5 * pw / 640, 3.5 * pw / 480)
@@ -57,7 +66,7 @@ def run(scene, frames, **kw):
     out = []
     for i in range(frames):
         models.frame = i
-        out.append(tr.observe_image(np.zeros((480, 640, 3), np.uint8), i / 30.0))
+        out.append(tr.observe_image(np.full((480, 640, 3), i % 250, np.uint8), i / 30.0))
     return out, models.calls
 
 
@@ -130,7 +139,7 @@ def test_a_wide_picture_is_searched_tile_by_tile_as_well():
     tr = ScheduledTracker(models=models)
     for i in range(8):
         models.frame = i
-        tr.observe_image(np.zeros((720, 1280, 3), np.uint8), i / 30.0)
+        tr.observe_image(np.full((720, 1280, 3), i % 250, np.uint8), i / 30.0)
     assert (360, 640) in tiles_seen and (360, 360) in tiles_seen  # the whole picture, then tiles
 
 
@@ -147,7 +156,7 @@ def test_an_open_hand_takes_over_from_a_fist_it_outscores():
     out = []
     for i in range(40):
         models.frame = i
-        out.append(tr.observe_image(np.zeros((480, 640, 3), np.uint8), i / 30.0))
+        out.append(tr.observe_image(np.full((480, 640, 3), i % 250, np.uint8), i / 30.0))
     assert not out[5][0].is_open
     assert all(hs[0].is_open and abs(hs[0].palm_width - 40) < 3 for hs in out[25:])  # 40 > 0.6 x 58
 
@@ -165,7 +174,7 @@ def test_a_fist_never_takes_over_from_an_open_hand():
     out = []
     for i in range(40):
         models.frame = i
-        out.append(tr.observe_image(np.zeros((480, 640, 3), np.uint8), i / 30.0))
+        out.append(tr.observe_image(np.full((480, 640, 3), i % 250, np.uint8), i / 30.0))
     assert any(len(hs) == 2 for hs in out[10:])  # the fist is found ...
     assert all(hs[0].is_open and abs(hs[0].palm_width - 40) < 3 for hs in out)  # ... and stays secondary
 
@@ -261,12 +270,11 @@ class Hidden(FakeModels):
         super().__init__(scene)
         self.hidden, self.lost = hidden, lost
 
-    def _hands(self, size):
-        return [] if self.lost(self.frame) else super()._hands(size)
-
-    def detect(self, rgb):
-        found = super().detect(rgb)
-        return [] if self.hidden(self.frame) else found
+    def _hands(self, size, rgb, detector=False):
+        f = self.shown(rgb)
+        if self.lost(f) or (detector and self.hidden(f)):
+            return []
+        return super()._hands(size, rgb, detector)
 
 
 def test_a_lost_waving_hand_is_found_again_where_its_motion_leads():
@@ -280,7 +288,7 @@ def test_a_lost_waving_hand_is_found_again_where_its_motion_leads():
     seen = []
     for i in range(90):
         models.frame = i
-        if tr.observe_image(np.zeros((480, 640, 3), np.uint8), i / 30.0):
+        if tr.observe_image(np.full((480, 640, 3), i % 250, np.uint8), i / 30.0):
             seen.append(x(i))
     assert min(seen) < 300 and max(seen) > 360
 
@@ -334,6 +342,7 @@ def test_a_lost_hand_moving_up_or_down_is_waited_for_a_tenth_of_a_second_only():
 def run_timed(scene, seconds, fps):
     """The tracker fed `scene(t)` at `fps` for `seconds`: [(t, hands)]."""
     models = FakeModels(scene)
+    models.stamped = False  # (scene(t): no look back into earlier frames is tested here)
     tr = ScheduledTracker(models=models)
     out = []
     for i in range(round(seconds * fps)):
@@ -385,7 +394,7 @@ def test_landmarks_creeping_up_to_a_hands_size_are_re_run_and_flagged():
     out = []
     for i in range(12):
         models.frame = i
-        out.append(tr.observe_image(np.zeros((480, 640, 3), np.uint8), i / 30.0)[0])
+        out.append(tr.observe_image(np.full((480, 640, 3), i % 250, np.uint8), i / 30.0)[0])
     assert out[0].palm_width < 0.8 * 60 and not out[0].settled  # a fresh reading that never held
     flagged = [i for i, h in enumerate(out) if h.creeping]
     assert flagged and flagged[0] == 1  # the next run grew, and grew again on its own square
@@ -421,7 +430,7 @@ def test_a_pushing_hand_lost_in_its_blur_is_looked_for_in_a_larger_square(scale,
     seen = []
     for i in range(45):
         models.frame = i
-        if tr.observe_image(np.zeros((480, 640, 3), np.uint8), i / 30.0):
+        if tr.observe_image(np.full((480, 640, 3), i % 250, np.uint8), i / 30.0):
             seen.append(i)
     assert all(i in seen for i in range(10, 20))
     assert any(27 <= i < 33 for i in seen) == found
@@ -458,7 +467,7 @@ def test_a_detection_whose_square_gives_no_hand_is_tried_again_enlarged(signer, 
     out = []
     for i in range(30):
         models.frame = i
-        out.append(tr.observe_image(np.zeros((480, 640, 3), np.uint8), i / 30.0))
+        out.append(tr.observe_image(np.full((480, 640, 3), i % 250, np.uint8), i / 30.0))
     big = [i for i, hs in enumerate(out) if hs and abs(hs[0].palm_width - 72) < 3]
     if not found:
         assert big == []
@@ -487,4 +496,34 @@ def test_a_hand_its_square_was_not_too_small_for_is_not_taken_from_the_enlarged_
     tr = ScheduledTracker(models=models)
     for i in range(15):
         models.frame = i
-        assert tr.observe_image(np.zeros((480, 640, 3), np.uint8), i / 30.0) == []
+        assert tr.observe_image(np.full((480, 640, 3), i % 250, np.uint8), i / 30.0) == []
+
+
+def _push_pw(i):
+    """A palm of 50 px that grows to 85 px over frames 9-24 (a push)."""
+    return 50.0 + 35.0 * min(max((i - 9) / 15.0, 0.0), 1.0)
+
+
+def test_a_hand_the_detector_finds_late_is_read_in_the_frames_before():
+    # the detector misses the pushing hand until frame 18 (a dark picture); once found, the
+    # landmark model reads it in every third frame before, back to 0.5 s, oldest first
+    out, _ = run(lambda i: [(320, 240, _push_pw(i), True, i < 18)], 30)
+    first = next(i for i, hs in enumerate(out) if hs)
+    assert first == 18
+    before = out[18][0].before
+    assert [round(t * 30) for t, *_ in before] == [3, 6, 9, 12, 15]
+    assert [round(pw) for _, pw, *_ in before] == [round(_push_pw(i)) for i in (3, 6, 9, 12, 15)]
+    assert all(not hs[0].before for hs in out[19:])  # only the first sighting carries them
+
+
+def test_the_look_back_ends_where_the_hand_was_not_yet_there():
+    out, _ = run(lambda i: [(320, 240, 60, True, i < 18)] if i >= 10 else [], 30)
+    assert [round(t * 30) for t, *_ in out[18][0].before] == [12, 15]
+
+
+def test_no_look_back_for_a_hand_too_small_to_be_followed_or_when_off():
+    visitor = (320, 240, 80)
+    out, _ = run(lambda i: [visitor] + ([(120, 240, 40, True, i < 12)] if i >= 3 else []), 30)
+    assert all(not h.before for hs in out for h in hs if abs(h.palm_width - 40) < 3)
+    out, _ = run(lambda i: [(320, 240, _push_pw(i), True, i < 18)], 30, look_back=0.0)
+    assert out[18] and not out[18][0].before
