@@ -230,6 +230,13 @@ def _alike(a: HandObservation, b: HandObservation) -> bool:
     return near and abs(math.log(a.palm_shape / b.palm_shape)) <= DEFAULT.push_shape_tol
 
 
+def _same_hand(a: HandObservation, b: HandObservation) -> bool:
+    """Two readings of one hand: palm centres within b's palm width, sizes within SAME_HAND_SIZE."""
+    k = a.palm_width / max(b.palm_width, 1e-6)
+    near = np.linalg.norm(a.palm_center_px - b.palm_center_px) < b.palm_width
+    return bool(near and max(k, 1.0 / max(k, 1e-6)) <= SAME_HAND_SIZE)
+
+
 def _overlap(a, b) -> bool:
     """Two squares on the same hand (centres within half a side)."""
     return abs(a.x_center - b.x_center) < 0.5 * b.width and abs(a.y_center - b.y_center) < 0.5 * b.height
@@ -544,15 +551,16 @@ class ScheduledTracker:
 
     def _may_lead(self, tr: _Track, hand: HandObservation) -> bool:
         """Whether a hand just found is open and could be followed (the primary, or stronger),
-        and new: no hand was reported within a palm width of it in the last reacquire_gap_s
-        (the gesture layer keeps the history of a hand lost that briefly: a look back would
-        only repeat it; 113 of 176 looks on the dim tuning clips were such)."""
+        and new: no hand of about its size (SAME_HAND_SIZE) was reported within a palm width of
+        it in the last reacquire_gap_s (the gesture layer keeps the history of a hand lost that
+        briefly: a look back would only repeat it; 113 of 176 looks on the dim tuning clips were
+        such)."""
         p = self._primary
         if self.look_back <= 0 or not hand.is_open:
             return False
         for t, hands in self._shown:
             if not longer(self._t - t, DEFAULT.reacquire_gap_s, self._period.dt) and any(
-                    np.linalg.norm(h.palm_center_px - hand.palm_center_px) < hand.palm_width for h in hands):
+                    _same_hand(h, hand) for h in hands):
                 return False
         return p is None or p is tr or p.hand is None or score(hand) > score(p.hand)
 

@@ -527,3 +527,13 @@ def test_no_look_back_for_a_hand_too_small_to_be_followed_or_when_off():
     assert all(not h.before for hs in out for h in hs if abs(h.palm_width - 40) < 3)
     out, _ = run(lambda i: [(320, 240, _push_pw(i), True, i < 18)], 30, look_back=0.0)
     assert out[18] and not out[18][0].before
+
+
+def test_a_large_hand_found_beside_a_small_one_just_lost_is_still_looked_back_for():
+    # a signer's 30 px hand, lost at frame 17, lay within a palm width of a visitor's pushing
+    # hand (hidden from the detector until frame 18, a 140 px palm): another hand, so the look
+    # back runs
+    signer = lambda i: [(430, 240, 30)] if i < 17 else []  # noqa: E731
+    out, _ = run(lambda i: [(320, 240, 2 * _push_pw(i), True, i < 18)] + signer(i), 30)
+    big = next(h for hs in out for h in hs if h.palm_width > 90)  # its first sighting
+    assert len(big.before) == 5
