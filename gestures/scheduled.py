@@ -553,7 +553,7 @@ class ScheduledTracker:
         """Whether a hand just found is open and could be followed (the primary, or stronger),
         and new: no hand of about its size (SAME_HAND_SIZE) was reported within a palm width of
         it in the last reacquire_gap_s (the gesture layer keeps the history of a hand lost that
-        briefly: a look back would only repeat it; 113 of 176 looks on the dim tuning clips were
+        briefly: a look back would only repeat it; 113 of the first 176 looks on dim clips were
         such)."""
         p = self._primary
         if self.look_back <= 0 or not hand.is_open:
