@@ -49,7 +49,11 @@ step() {
 
 step setup 240 scripts/setup.sh
 py=.venv/bin/python
+# step limits (s): the GPU machine's minutes are few; the CPU run only tests this script (its
+# bench step took 169 s on a busy 2-core machine, over the 150 s of the GPU run)
+limits=(150 120 90)
 if [ "$cpu" = 1 ]; then
+  limits=(300 150 110)
   export WATERDROP_BACKEND=cpu
   bench=(--particles 1000 --steps 5 --no-render --no-peer --throughput-particles 1000 --sim-seconds 0.1)
   kiosk=(--scene kiosk-cpu --size 320x180 --frames 20)
@@ -60,10 +64,10 @@ else
   kiosk=(--scene kiosk --exact-scene --frames 300)
   render=(--scene kiosk --exact-scene --size 1920x1080 --frames 60)
 fi
-step bench 150 "$py" -m app bench --json "${bench[@]}"
-step kiosk 120 "$py" -m app run --source "$visit" --loop --realtime --no-window --json \
+step bench "${limits[0]}" "$py" -m app bench --json "${bench[@]}"
+step kiosk "${limits[1]}" "$py" -m app run --source "$visit" --loop --realtime --no-window --json \
   --out "$work/kiosk.mp4" "${kiosk[@]}"
-step render 90 "$py" -m app render "$visit" --json --out "$work/render.mp4" "${render[@]}"
+step render "${limits[2]}" "$py" -m app render "$visit" --json --out "$work/render.mp4" "${render[@]}"
 gpu=$(nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader 2>/dev/null | head -n1)
 
 WORK="$work" OUT="$out" MODE=$([ "$cpu" = 1 ] && echo cpu || echo cuda) GPU="$gpu" \
